@@ -1,0 +1,37 @@
+"""What every command line of the project shares: one-line errors and exit status 2.
+
+A user who types something wrong gets one line on stderr naming the problem and the way out,
+never a traceback; library code raises :class:`~comc_sumo.errors.ComcError` for that.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from comc_sumo.errors import ComcError
+
+EXIT_USAGE = 2
+
+
+class UsageError(ComcError):
+    """The command line itself is wrong (unknown flag, missing value)."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are a single line (raised, so main can report them)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+def run_main(
+    prog: str, main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None
+) -> int:
+    """Call ``main(argv)``; report a ComcError as ``prog: error: ...`` and return 2."""
+    try:
+        return main(argv)
+    except ComcError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE

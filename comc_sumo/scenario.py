@@ -1,0 +1,208 @@
+"""Scenarios as data: TOML files under ``scenarios/``, loaded and validated into a frozen object.
+
+A scenario is named either by a file stem in ``scenarios/`` (``1A``) or by the path of any
+``.toml`` file, so that users can run their own demands without editing the package. Every
+error names the file, the field and the value at fault.
+
+File layout (see ``scenarios/1A.toml``)::
+
+    name = "1A"                      # optional; defaults to the file stem
+    description = "..."              # optional
+    duration_s = 7200                # simulated seconds per run
+    seeds = [1, 2, ..., 10]          # default seeds of a batch
+    [demand]
+    q_m_vph_per_lane = 2000          # upstream volume per lane
+    q_r_vph = 300                    # ramp volume
+    [params]                         # optional overrides of ModelParams (rho, w_m, ...)
+    [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
+    [reference.base] / [reference.comc]  # optional: the study's results, spec section 4
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from comc_sumo.errors import ComcError, ScenarioError
+from comc_sumo.params import ModelParams, is_number
+from comc_sumo.paths import SCENARIO_DIR
+
+_TOP_KEYS = {"name", "description", "duration_s", "seeds", "demand", "params", "reference"}
+_DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph"}
+_REFERENCE_PLAN_KEYS = {"v_c_kmh", "d_m", "n"}
+_REFERENCE_RESULT_KEYS = {
+    "mainline_tt_s",
+    "ramp_tt_s",
+    "all_tt_s",
+    "mainline_delay_s",
+    "ramp_delay_s",
+    "all_delay_s",
+}
+REFERENCE_CASES = ("base", "comc")
+
+
+@dataclass(frozen=True)
+class ReferencePlan:
+    """The control plan the study published for a scenario (Table 5)."""
+
+    v_c_kmh: float
+    d_m: float
+    n: int
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One demand case of the experiment, with its model parameters and the study's figures."""
+
+    name: str
+    q_m_vph_per_lane: float
+    q_r_vph: float
+    duration_s: float = 7200.0
+    seeds: tuple[int, ...] = tuple(range(1, 11))
+    params: ModelParams = field(default_factory=ModelParams)
+    description: str = ""
+    reference_plan: ReferencePlan | None = None
+    # case ("base" | "comc") -> measure -> value; the study's VISSIM results
+    reference_results: Mapping[str, Mapping[str, float]] = field(default_factory=dict, hash=False)
+    source: Path | None = None
+
+
+def known_scenarios() -> list[str]:
+    """Names of the scenario files shipped in ``scenarios/``, sorted."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by name (``scenarios/<name>.toml``) or by the path of a TOML file."""
+    text = str(name_or_path)
+    path = Path(text).expanduser()
+    if not (path.suffix == ".toml" or path.is_file()):
+        path = SCENARIO_DIR / f"{text}.toml"
+        if not path.is_file():
+            known = ", ".join(known_scenarios()) or "(none found in " + str(SCENARIO_DIR) + ")"
+            raise ScenarioError(
+                f"unknown scenario {text!r}: give one of {known}, 'all', "
+                "or the path of a .toml file"
+            )
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {path} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc}); fix the file") from None
+    return parse_scenario(data, source=path)
+
+
+def load_scenarios(spec: str) -> list[Scenario]:
+    """``all`` (every shipped scenario), a comma-separated list, or one name or path."""
+    names = known_scenarios() if spec == "all" else [s for s in spec.split(",") if s]
+    if not names:
+        raise ScenarioError(f"no scenario given in {spec!r}: give a name, 'all' or a path")
+    return [load_scenario(n) for n in names]
+
+
+def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scenario:
+    """Validate a scenario's parsed TOML and build the :class:`Scenario`."""
+    where = str(source) if source is not None else "scenario"
+
+    def fail(key: str, value: object, rule: str) -> ScenarioError:
+        return ScenarioError(f"{where}: {key} = {value!r} {rule}")
+
+    _no_unknown(data, _TOP_KEYS, "", where)
+    name = data.get("name", source.stem if source is not None else None)
+    if not isinstance(name, str) or not name.strip():
+        raise fail("name", name, "must be a non-empty string")
+
+    demand = _table(data, "demand", where, required=True)
+    _no_unknown(demand, _DEMAND_KEYS, "demand.", where)
+    flows = {}
+    for key in ("q_m_vph_per_lane", "q_r_vph"):
+        if key not in demand:
+            raise ScenarioError(f"{where}: demand.{key} is missing")
+        flows[key] = demand[key]
+        if not _positive(flows[key]):
+            raise fail(f"demand.{key}", flows[key], "must be a number > 0")
+
+    duration = data.get("duration_s", 7200)
+    if not _positive(duration):
+        raise fail("duration_s", duration, "must be a number of seconds > 0")
+
+    seeds = data.get("seeds", list(range(1, 11)))
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+        or len(set(seeds)) != len(seeds)
+    ):
+        raise fail("seeds", seeds, "must be a non-empty list of distinct integers >= 0")
+
+    overrides = _table(data, "params", where)
+    try:
+        params = ModelParams().replace(**overrides)
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: params.{exc}") from None
+
+    reference = _table(data, "reference", where)
+    _no_unknown(reference, {"plan", *REFERENCE_CASES}, "reference.", where)
+    ref_plan = None
+    if "plan" in reference:
+        rp = _table(reference, "plan", where, prefix="reference.")
+        _no_unknown(rp, _REFERENCE_PLAN_KEYS, "reference.plan.", where)
+        missing = _REFERENCE_PLAN_KEYS - set(rp)
+        if missing:
+            raise ScenarioError(f"{where}: reference.plan is missing {sorted(missing)}")
+        for key in sorted(_REFERENCE_PLAN_KEYS):
+            if not _positive(rp[key]):
+                raise fail(f"reference.plan.{key}", rp[key], "must be a number > 0")
+        ref_plan = ReferencePlan(v_c_kmh=rp["v_c_kmh"], d_m=rp["d_m"], n=int(rp["n"]))
+    ref_results: dict[str, dict[str, float]] = {}
+    for case in REFERENCE_CASES:
+        if case in reference:
+            rows = _table(reference, case, where, prefix="reference.")
+            _no_unknown(rows, _REFERENCE_RESULT_KEYS, f"reference.{case}.", where)
+            for key, value in rows.items():
+                if not (is_number(value) and value >= 0):
+                    raise fail(f"reference.{case}.{key}", value, "must be a number >= 0")
+            ref_results[case] = dict(rows)
+
+    return Scenario(
+        name=name.strip(),
+        q_m_vph_per_lane=flows["q_m_vph_per_lane"],
+        q_r_vph=flows["q_r_vph"],
+        duration_s=float(duration),
+        seeds=tuple(seeds),
+        params=params,
+        description=str(data.get("description", "")),
+        reference_plan=ref_plan,
+        reference_results=ref_results,
+        source=source,
+    )
+
+
+def _positive(x: object) -> bool:
+    return is_number(x) and x > 0
+
+
+def _table(
+    data: Mapping[str, Any], key: str, where: str, *, required: bool = False, prefix: str = ""
+) -> Mapping[str, Any]:
+    if key not in data:
+        if required:
+            raise ScenarioError(f"{where}: the [{prefix}{key}] table is missing")
+        return {}
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f"{where}: {prefix}{key} = {value!r} must be a table")
+    return value
+
+
+def _no_unknown(data: Mapping[str, Any], allowed: set[str], prefix: str, where: str) -> None:
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ScenarioError(
+            f"{where}: unknown field {prefix}{unknown[0]}; "
+            f"allowed here: {', '.join(sorted(allowed))}"
+        )

@@ -1,0 +1,58 @@
+"""Scenario files: the shipped ones load; a malformed one names its field."""
+
+import pytest
+
+from comc_sumo.errors import ScenarioError
+from comc_sumo.scenario import load_scenario, load_scenarios
+
+GOOD = """
+duration_s = 600
+seeds = [3, 7]
+[demand]
+q_m_vph_per_lane = 2000
+q_r_vph = 300
+[params]
+rho = 0.4
+"""
+
+
+def test_shipped_scenarios_load():
+    scenarios = load_scenarios("all")
+    assert [s.name for s in scenarios][:6] == ["1A", "1B", "1C", "2A", "2B", "2C"]
+    s = load_scenario("2C")
+    assert (s.q_m_vph_per_lane, s.q_r_vph, s.duration_s) == (2200, 500, 7200)
+    assert s.seeds == tuple(range(1, 11))
+    assert s.reference_results["base"]["mainline_tt_s"] == 155.52
+
+
+def test_own_file_with_overrides(tmp_path):
+    f = tmp_path / "site.toml"
+    f.write_text(GOOD)
+    s = load_scenario(f)
+    assert s.name == "site" and s.seeds == (3, 7) and s.params.rho == 0.4
+
+
+@pytest.mark.parametrize(
+    "text,needle",
+    [
+        (GOOD.replace("q_r_vph = 300", "q_r_vph = -300"), "demand.q_r_vph = -300"),
+        (GOOD.replace("q_r_vph = 300", ""), "demand.q_r_vph is missing"),
+        (GOOD.replace("duration_s = 600", "duration_s = 0"), "duration_s = 0"),
+        (GOOD.replace("seeds = [3, 7]", "seeds = [3, 3]"), "seeds"),
+        (GOOD.replace("rho = 0.4", "rho = 4"), "rho = 4"),
+        (GOOD.replace("rho = 0.4", "rhoo = 0.4"), "rhoo"),
+        (GOOD + "\nspeed = 3\n", "speed"),
+        (GOOD.replace("[demand]", "[demand"), "not valid TOML"),
+    ],
+)
+def test_malformed_scenario_names_the_field(tmp_path, text, needle):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(ScenarioError, match=None) as info:
+        load_scenario(f)
+    assert needle in str(info.value) and str(f) in str(info.value)
+
+
+def test_unknown_scenario_lists_known_ones():
+    with pytest.raises(ScenarioError, match="1A, 1B"):
+        load_scenario("3Z")
