@@ -1,0 +1,90 @@
+"""Seeded arrivals and the SUMO route file of one run (spec 4: randomised headways).
+
+Each source is an independent Poisson stream (exponential headways): mainline lane 0 (outer)
+and lane 1 (inner) at q_m veh/h each, the ramp at q_r veh/h. The three streams come from one
+``numpy.random.SeedSequence(seed)`` spawned into three children, so a seed fixes every
+arrival, the base and the CoMC run of a seed see exactly the same vehicles, and changing one
+source's flow does not reshuffle the others.
+"""
+
+from __future__ import annotations
+
+import gzip
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from comc_sumo.site import MAINLINE_ROUTE, RAMP_ROUTE
+from comc_sumo.vehicles import CAV_TYPE_ID, VehicleType
+
+MAINLINE, RAMP = "mainline", "ramp"
+
+
+@dataclass(frozen=True)
+class Arrival:
+    """One vehicle of the demand: its id, path, entry lane and scheduled departure (s)."""
+
+    veh_id: str
+    path: str  # MAINLINE or RAMP
+    lane: int
+    depart_s: float
+
+
+def poisson_arrivals(rate_vph: float, duration_s: float, rng: np.random.Generator) -> np.ndarray:
+    """Arrival times (s) in [0, duration) of a Poisson stream of ``rate_vph`` veh/h."""
+    mean_headway_s = 3600.0 / rate_vph
+    expected = rate_vph * duration_s / 3600.0
+    times = np.cumsum(rng.exponential(mean_headway_s, size=int(expected + 6 * expected**0.5 + 10)))
+    while times[-1] < duration_s:  # astronomically rare; extend rather than truncate
+        more = np.cumsum(rng.exponential(mean_headway_s, size=len(times))) + times[-1]
+        times = np.concatenate([times, more])
+    return times[times < duration_s]
+
+
+def make_arrivals(
+    q_m_vph_per_lane: float, q_r_vph: float, duration_s: float, seed: int
+) -> list[Arrival]:
+    """All arrivals of a run, sorted by departure time."""
+    lane0, lane1, ramp = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+    arrivals = []
+    for lane, rng in ((0, lane0), (1, lane1)):
+        for k, t in enumerate(poisson_arrivals(q_m_vph_per_lane, duration_s, rng)):
+            arrivals.append(Arrival(f"m{lane}.{k}", MAINLINE, lane, round(float(t), 3)))
+    for k, t in enumerate(poisson_arrivals(q_r_vph, duration_s, ramp)):
+        arrivals.append(Arrival(f"r.{k}", RAMP, 0, round(float(t), 3)))
+    arrivals.sort(key=lambda a: (a.depart_s, a.veh_id))
+    return arrivals
+
+
+def write_routes(arrivals: list[Arrival], vtype: VehicleType, path: Path) -> Path:
+    """The route file (gzip if the name ends in .gz). Departures are written to 1 ms.
+
+    ``departSpeed="desired"``: with W99, ``"max"`` inserted vehicles at a crawl and built a
+    permanent entry queue (sumo-notes). A vehicle that cannot be inserted safely at its time
+    waits and is inserted as soon as it can (insertion delay, measured per vehicle).
+    """
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<routes>",
+        "    " + vtype.to_xml(),
+        f'    <route id="{MAINLINE}" edges="{" ".join(MAINLINE_ROUTE)}"/>',
+        f'    <route id="{RAMP}" edges="{" ".join(RAMP_ROUTE)}"/>',
+    ]
+    lines += [
+        f'    <vehicle id="{a.veh_id}" type="{CAV_TYPE_ID}" route="{a.path}" '
+        f'depart="{a.depart_s:.3f}" departLane="{a.lane}" departSpeed="desired" departPos="base"/>'
+        for a in arrivals
+    ]
+    lines.append("</routes>\n")
+    text = "\n".join(lines).encode("utf-8")
+    if path.suffix == ".gz":
+        # no name, mtime=0: the same demand gives byte-identical files
+        with (
+            path.open("wb") as raw,
+            gzip.GzipFile(filename="", fileobj=raw, mode="wb", mtime=0) as f,
+        ):
+            f.write(text)
+    else:
+        path.write_bytes(text)
+    return path

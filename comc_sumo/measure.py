@@ -1,0 +1,247 @@
+"""Measurement as the study defines it (spec 4), from SUMO's own detector outputs.
+
+* Travel time: from 100 m after the start of the entry link (the upstream freeway, or the
+  ramp) to 100 m before the network end, taken from instantaneous induction loops that
+  SUMO interpolates to the exact crossing time of the vehicle's front. Delay: travel time minus
+  the ideal time over the same path at the design speeds (76.2 s mainline, 55.2 s ramp).
+* Every vehicle of the demand is accounted for: ``measured`` (both crossings), ``unfinished``
+  (inserted, still in the network at the end), ``not_inserted`` (never got into the network),
+  ``incomplete`` (left the network without one of the crossings, e.g. by a teleport).
+* Speed cells: SUMO's ``edgeData`` per 300 s on every mainline section (at most 100 m long),
+  combined into 100 m cells as Edie's space-mean speed: distance travelled / time spent, over
+  all lanes present (3 in the merging area, 2 elsewhere).
+
+Per-vehicle columns follow SUMO's tripinfo names where one exists (``depart``,
+``departDelay``, ``arrival``) and carry their unit otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from comc_sumo.demand import MAINLINE, RAMP, Arrival
+from comc_sumo.site import (
+    END_X,
+    EXIT_X,
+    MAIN_ENTRY_X,
+    MAINLINE_KMH,
+    MP_X,
+    RAMP_EDGE,
+    RAMP_ENTRY_POS_M,
+    RAMP_KMH,
+    RAMP_M,
+    SECTION_BY_EDGE,
+    SECTION_M,
+    section_at,
+)
+
+IDEAL_TT_S = {
+    MAINLINE: (EXIT_X - MAIN_ENTRY_X) / (MAINLINE_KMH / 3.6),
+    RAMP: (RAMP_M - RAMP_ENTRY_POS_M) / (RAMP_KMH / 3.6) + (EXIT_X - MP_X) / (MAINLINE_KMH / 3.6),
+}
+CELL_PERIOD_S = 300.0
+CELL_FROM_X = 500.0
+
+ENTRY, EXIT = "entry", "exit"
+CROSSINGS_FILE = "crossings.xml"
+EDGEDATA_FILE = "edgedata.xml"
+
+STATUSES = ("measured", "unfinished", "not_inserted", "incomplete")
+
+
+def detectors_xml(duration_s: float) -> str:
+    """The additional file of the measurement: crossing loops and the speed-cell edgeData.
+
+    Output files are named without folders: SUMO resolves them relative to this file, which
+    each run writes into its own folder, so parallel runs never share an output.
+    """
+    loops = []
+    entry, exit_ = section_at(MAIN_ENTRY_X), section_at(EXIT_X)
+    for lane in range(entry.lanes):
+        loops.append((f"{ENTRY}_main_{lane}", entry.lane_id(lane), MAIN_ENTRY_X - entry.x0))
+    loops.append((f"{ENTRY}_ramp", f"{RAMP_EDGE}_0", RAMP_ENTRY_POS_M))
+    for lane in range(exit_.lanes):
+        loops.append((f"{EXIT}_{lane}", exit_.lane_id(lane), EXIT_X - exit_.x0))
+    rows = [
+        f'    <instantInductionLoop id="{i}" lane="{lane}" pos="{pos:.2f}" '
+        f'file="{CROSSINGS_FILE}"/>'
+        for i, lane, pos in loops
+    ]
+    rows.append(
+        f'    <edgeData id="cells" period="{CELL_PERIOD_S:g}" begin="0" end="{duration_s:g}" '
+        f'file="{EDGEDATA_FILE}"/>'
+    )
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n<additional>\n'
+        + "\n".join(rows)
+        + "\n</additional>\n"
+    )
+
+
+def read_crossings(path: Path) -> pd.DataFrame:
+    """First front crossing of each vehicle at the entry and exit points: id, entry_s, exit_s."""
+    first: dict[tuple[str, str], float] = {}
+    for _, el in ET.iterparse(path):
+        if el.tag == "instantOut" and el.get("state") == "enter":
+            point = ENTRY if el.get("id", "").startswith(ENTRY) else EXIT
+            first.setdefault((el.get("vehID"), point), float(el.get("time")))
+        el.clear()
+    df = pd.DataFrame([(v, p, t) for (v, p), t in first.items()], columns=["id", "point", "time"])
+    wide = df.pivot(index="id", columns="point", values="time") if len(df) else pd.DataFrame()
+    wide = wide.reindex(columns=[ENTRY, EXIT])
+    wide.columns = ["entry_s", "exit_s"]
+    return wide
+
+
+def read_tripinfo(path: Path) -> pd.DataFrame:
+    """SUMO tripinfo (with unfinished vehicles): id, depart, departDelay, arrival."""
+    rows = []
+    for _, el in ET.iterparse(path):
+        if el.tag == "tripinfo":
+            rows.append(
+                (
+                    el.get("id"),
+                    float(el.get("depart")),
+                    float(el.get("departDelay")),
+                    float(el.get("arrival")),
+                )
+            )
+        el.clear()
+    df = pd.DataFrame(rows, columns=["id", "depart", "departDelay", "arrival"]).set_index("id")
+    # SUMO writes -1 for "has not happened"
+    df.loc[df["depart"] < 0, ["depart", "departDelay"]] = np.nan
+    df.loc[df["arrival"] < 0, "arrival"] = np.nan
+    return df
+
+
+def per_vehicle_table(
+    arrivals: list[Arrival], crossings: pd.DataFrame, tripinfo: pd.DataFrame
+) -> pd.DataFrame:
+    """One row per vehicle of the demand, in departure order; nothing is dropped."""
+    df = pd.DataFrame(
+        {
+            "id": [a.veh_id for a in arrivals],
+            "path": [a.path for a in arrivals],
+            "depart_lane": [a.lane for a in arrivals],
+            "depart_scheduled_s": [a.depart_s for a in arrivals],
+        }
+    ).set_index("id")
+    df = df.join(tripinfo[["depart", "departDelay", "arrival"]]).join(crossings)
+    df["travel_time_s"] = df["exit_s"] - df["entry_s"]
+    df["ideal_time_s"] = df["path"].map(IDEAL_TT_S)
+    df["delay_s"] = df["travel_time_s"] - df["ideal_time_s"]
+    measured = df["entry_s"].notna() & df["exit_s"].notna()
+    inserted = df["depart"].notna()
+    df["status"] = np.select(
+        [measured, ~inserted, df["arrival"].isna()],
+        ["measured", "not_inserted", "unfinished"],
+        default="incomplete",
+    )
+    return df.reset_index()
+
+
+def travel_time_summary(vehicles: pd.DataFrame) -> dict[str, float | int]:
+    """Mean travel time and delay (s) per path and overall, over measured vehicles."""
+    m = vehicles[vehicles["status"] == "measured"]
+    out: dict[str, float | int] = {}
+    for label, part in (
+        ("mainline", m[m["path"] == MAINLINE]),
+        ("ramp", m[m["path"] == RAMP]),
+        ("all", m),
+    ):
+        out[f"{label}_tt_s"] = _mean(part["travel_time_s"])
+        out[f"{label}_delay_s"] = _mean(part["delay_s"])
+    out["n_mainline"] = int((m["path"] == MAINLINE).sum())
+    out["n_ramp"] = int((m["path"] == RAMP).sum())
+    counts = vehicles["status"].value_counts()
+    out["loaded"] = len(vehicles)
+    for status in STATUSES[1:]:
+        out[status] = int(counts.get(status, 0))
+    out["mean_depart_delay_s"] = _mean(vehicles["departDelay"])
+    out["max_depart_delay_s"] = float(vehicles["departDelay"].max()) if len(vehicles) else math.nan
+    return out
+
+
+def _mean(s: pd.Series) -> float:
+    return float(s.mean()) if s.notna().any() else math.nan
+
+
+def read_speed_cells(path: Path, duration_s: float) -> pd.DataFrame:
+    """Speed cells of 300 s x 100 m along the mainline from x = 500 m to the network end.
+
+    Columns: time_from_s, time_to_s, x_from_m, x_to_m, speed_kmh, sampled_s (vehicle-seconds
+    in the cell; 0 where no vehicle was there, speed then NaN).
+    """
+    rows = []
+    for _, el in ET.iterparse(path, events=("start",)):
+        if el.tag == "interval":
+            begin = float(el.get("begin"))
+        elif el.tag == "edge":
+            section = SECTION_BY_EDGE.get(el.get("id"))
+            if section is None or section.x0 < CELL_FROM_X:
+                continue
+            sampled = float(el.get("sampledSeconds", 0.0))
+            speed = float(el.get("speed", 0.0)) if sampled > 0 else 0.0
+            rows.append((begin, math.floor(section.x0 / SECTION_M) * SECTION_M, sampled, speed))
+    raw = pd.DataFrame(rows, columns=["time_from_s", "x_from_m", "sampled_s", "speed_mps"])
+    raw["distance_m"] = raw["sampled_s"] * raw["speed_mps"]
+    cells = raw.groupby(["time_from_s", "x_from_m"], as_index=False)[
+        ["sampled_s", "distance_m"]
+    ].sum()
+    # every cell of the grid is present, empty or not
+    times = np.arange(0.0, duration_s, CELL_PERIOD_S)
+    xs = np.arange(CELL_FROM_X, END_X, SECTION_M)
+    grid = pd.MultiIndex.from_product([times, xs], names=["time_from_s", "x_from_m"])
+    cells = cells.set_index(["time_from_s", "x_from_m"]).reindex(grid, fill_value=0.0).reset_index()
+    cells["time_to_s"] = np.minimum(cells["time_from_s"] + CELL_PERIOD_S, duration_s)
+    cells["x_to_m"] = np.minimum(cells["x_from_m"] + SECTION_M, END_X)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cells["speed_kmh"] = np.where(
+            cells["sampled_s"] > 0, cells["distance_m"] / cells["sampled_s"] * 3.6, np.nan
+        )
+    return cells[["time_from_s", "time_to_s", "x_from_m", "x_to_m", "speed_kmh", "sampled_s"]]
+
+
+def read_statistics(path: Path) -> dict[str, int]:
+    """Counts from SUMO's statistic output: vehicles, teleports, safety events."""
+    root = ET.parse(path).getroot()
+
+    def attr(tag: str, name: str) -> int:
+        el = root.find(tag)
+        return int(float(el.get(name, 0))) if el is not None else 0
+
+    return {
+        "sumo_loaded": attr("vehicles", "loaded"),
+        "sumo_inserted": attr("vehicles", "inserted"),
+        "sumo_running": attr("vehicles", "running"),
+        "sumo_waiting": attr("vehicles", "waiting"),
+        "teleports": attr("teleports", "total"),
+        "emergency_stops": attr("safety", "emergencyStops"),
+        "emergency_brakings": attr("safety", "emergencyBraking"),
+    }
+
+
+def read_collisions(path: Path) -> pd.DataFrame:
+    """SUMO's collision output, one row per distinct (collider, victim) pair."""
+    rows = []
+    if path.is_file():
+        for _, el in ET.iterparse(path):
+            if el.tag == "collision":
+                rows.append(
+                    {
+                        "time": float(el.get("time")),
+                        "collider": el.get("collider"),
+                        "victim": el.get("victim"),
+                        "type": el.get("type"),
+                        "lane": el.get("lane"),
+                        "pos": float(el.get("pos", "nan")),
+                    }
+                )
+            el.clear()
+    df = pd.DataFrame(rows, columns=["time", "collider", "victim", "type", "lane", "pos"])
+    return df.drop_duplicates(subset=["collider", "victim"], keep="first").reset_index(drop=True)

@@ -1,0 +1,348 @@
+"""One simulation run (scenario x case x seed -> a results folder) and the ``run`` command line.
+
+A run is a pure function of (scenario, case, seed, duration, step length, package version):
+its folder ``<out>/<scenario>/<case>/seed-<k>/`` records all of them in ``summary.json`` beside
+the per-vehicle table (``vehicles.csv``), the speed cells (``speed_cells.csv``) and the
+collisions (``collisions.csv``). The folder is built under a temporary name and renamed into
+place only when complete, so an interrupted run never leaves a folder that looks finished.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from multiprocessing import get_context
+from pathlib import Path
+
+import pandas as pd
+
+from comc_sumo import measure, site
+from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.demand import Arrival, make_arrivals, write_routes
+from comc_sumo.errors import ComcError
+from comc_sumo.scenario import Scenario, load_scenarios
+from comc_sumo.session import SumoConfig, SumoSession, sumo_version
+from comc_sumo.vehicles import VehicleType
+
+PROG = "python -m comc_sumo.run"
+CASES = ("base", "comc")
+SUMMARY_FILE = "summary.json"
+DRAIN_CHUNK_S = 60.0
+
+
+def package_version() -> str:
+    try:
+        return version("comc_sumo")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that determines one run's results."""
+
+    scenario: Scenario
+    case: str
+    seed: int
+    duration_s: float
+    step_length_s: float = 0.1
+    # After the demand stops, the simulation goes on until the network is empty (at most
+    # drain_s): every vehicle of the demand is measured, the slowest included.
+    drain_s: float = 1800.0
+    vehicle: VehicleType = field(default_factory=VehicleType)
+
+    def __post_init__(self) -> None:
+        if self.case not in CASES:
+            raise UsageError(f"unknown case {self.case!r}: give one of {', '.join(CASES)}")
+        if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
+            raise UsageError(f"duration {self.duration_s!r} s must be > 0")
+        if not (0 < self.step_length_s <= 1.0):
+            raise UsageError(f"step length {self.step_length_s!r} s must be in (0, 1]")
+        if not (self.drain_s >= 0):
+            raise UsageError(f"drain {self.drain_s!r} s must be >= 0")
+        if self.seed < 0:
+            raise UsageError(f"seed {self.seed} must be >= 0")
+
+    def folder(self, out_root: Path) -> Path:
+        return out_root / self.scenario.name / self.case / f"seed-{self.seed}"
+
+
+def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]:
+    """Routes, detectors and the ``run.sumocfg`` of a run (``sumo-gui -c`` opens it).
+
+    Returns the configuration file and the demand written into the routes.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    if not site.NET_FILE.is_file():
+        raise ComcError(
+            f"network {site.NET_FILE} is missing: rebuild it with python -m comc_sumo.site"
+        )
+    s = spec.scenario
+    arrivals = make_arrivals(s.q_m_vph_per_lane, s.q_r_vph, spec.duration_s, spec.seed)
+    routes = write_routes(arrivals, spec.vehicle, folder / "routes.rou.xml.gz")
+    detectors = folder / "detectors.add.xml"
+    detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")
+    config = SumoConfig(
+        net_file=site.NET_FILE,
+        route_file=routes,
+        additional_files=(detectors,),
+        end_s=spec.duration_s + spec.drain_s,
+        step_length_s=spec.step_length_s,
+        seed=spec.seed,
+        tripinfo_file=folder / "tripinfo.xml",
+        statistics_file=folder / "statistics.xml",
+        collision_file=folder / "collisions.xml",
+    )
+    return config.write(folder / "run.sumocfg"), arrivals
+
+
+def simulate(spec: RunSpec, config_file: Path) -> tuple[float, float]:
+    """Run SUMO over the demand and the drain; returns (wall time, simulated end time) in s."""
+    if spec.case == "comc":
+        raise UsageError("the CoMC controller is not available yet: run --case base")
+    t0 = time.perf_counter()
+    with SumoSession(config_file, console_log=config_file.parent / "sumo.log") as sim:
+        sim.run_until(spec.duration_s)
+        end = spec.duration_s + spec.drain_s
+        while sim.vehicles_expected() > 0 and sim.time_s < end - 1e-9:
+            sim.run_until(min(sim.time_s + DRAIN_CHUNK_S, end))
+        end_s = sim.time_s
+    return time.perf_counter() - t0, end_s
+
+
+def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) -> dict:
+    """Simulate and measure one run into ``spec.folder(out_root)``; returns its summary."""
+    final = spec.folder(out_root)
+    tmp = final.parent / f".{final.name}.tmp-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    try:
+        config_file, arrivals = prepare_run_files(spec, tmp)
+        wall_s, end_s = simulate(spec, config_file)
+        vehicles = measure.per_vehicle_table(
+            arrivals,
+            measure.read_crossings(tmp / measure.CROSSINGS_FILE),
+            measure.read_tripinfo(tmp / "tripinfo.xml"),
+        )
+        cells = measure.read_speed_cells(tmp / measure.EDGEDATA_FILE, spec.duration_s)
+        collisions = measure.read_collisions(tmp / "collisions.xml")
+        vehicles.to_csv(tmp / "vehicles.csv", index=False)
+        cells.to_csv(tmp / "speed_cells.csv", index=False)
+        collisions.to_csv(tmp / "collisions.csv", index=False)
+        summary = {
+            "scenario": spec.scenario.name,
+            "case": spec.case,
+            "seed": spec.seed,
+            "duration_s": spec.duration_s,
+            "step_length_s": spec.step_length_s,
+            "drain_s": spec.drain_s,
+            "end_s": end_s,
+            **measure.travel_time_summary(vehicles),
+            "collisions": len(collisions),
+            **measure.read_statistics(tmp / "statistics.xml"),
+            "wall_s": round(wall_s, 3),
+            "sumo_version": sumo_version(),
+            "package_version": package_version(),
+            "vehicle": dataclasses.asdict(spec.vehicle),
+            "scenario_file": str(spec.scenario.source) if spec.scenario.source else None,
+            "scenario_toml": (
+                spec.scenario.source.read_text(encoding="utf-8") if spec.scenario.source else None
+            ),
+        }
+        if not keep_sumo_output:
+            for name in (
+                measure.CROSSINGS_FILE,
+                measure.EDGEDATA_FILE,
+                "tripinfo.xml",
+                "collisions.xml",
+            ):
+                (tmp / name).unlink(missing_ok=True)
+        (tmp / SUMMARY_FILE).write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        return summary
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def read_summary(folder: Path) -> dict | None:
+    """The summary of a complete run folder, or None if missing or unreadable."""
+    try:
+        data = json.loads((folder / SUMMARY_FILE).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) and "all_delay_s" in data else None
+
+
+def _run_task(args: tuple[RunSpec, Path, bool]) -> dict:
+    spec, out_root, keep = args
+    return run_one(spec, out_root, keep_sumo_output=keep)
+
+
+def run_batch(
+    specs: Sequence[RunSpec],
+    out_root: Path,
+    *,
+    workers: int = 1,
+    force: bool = False,
+    keep_sumo_output: bool = False,
+    log=print,
+) -> list[dict]:
+    """Run every spec (skipping complete ones unless ``force``), one SUMO per process."""
+    summaries: dict[int, dict] = {}
+    todo = []
+    for i, spec in enumerate(specs):
+        done = None if force else read_summary(spec.folder(out_root))
+        if done is not None:
+            summaries[i] = done
+        else:
+            todo.append(i)
+    if len(todo) < len(specs):
+        log(f"{len(specs) - len(todo)} complete run(s) skipped (use --force to redo them)")
+    tasks = [(specs[i], out_root, keep_sumo_output) for i in todo]
+    if workers <= 1 or len(tasks) <= 1:
+        results = map(_run_task, tasks)
+        for i, summary in zip(todo, results, strict=True):
+            summaries[i] = summary
+            log(_progress(summary, len(summaries), len(specs)))
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            for i, summary in zip(todo, pool.map(_run_task, tasks), strict=True):
+                summaries[i] = summary
+                log(_progress(summary, len(summaries), len(specs)))
+    return [summaries[i] for i in range(len(specs))]
+
+
+def _progress(s: dict, done: int, total: int) -> str:
+    return (
+        f"[{done}/{total}] {s['scenario']} {s['case']} seed {s['seed']}: all delay "
+        f"{s['all_delay_s']:.2f} s, collisions {s['collisions']}, teleports {s['teleports']}, "
+        f"wall {s['wall_s']:.1f} s"
+    )
+
+
+TABLE_COLUMNS = [
+    "mainline_tt_s",
+    "ramp_tt_s",
+    "all_tt_s",
+    "mainline_delay_s",
+    "ramp_delay_s",
+    "all_delay_s",
+    "unfinished",
+    "not_inserted",
+    "collisions",
+    "teleports",
+]
+
+
+def batch_table(summaries: Sequence[dict]) -> pd.DataFrame:
+    """Mean and standard deviation over seeds per scenario and case."""
+    df = pd.DataFrame(summaries)
+    g = df.groupby(["scenario", "case"])[TABLE_COLUMNS]
+    table = g.mean().round(2)
+    spread = g.std(ddof=1).round(2)
+    for col in ("all_delay_s", "mainline_delay_s", "ramp_delay_s"):
+        table[col.replace("_s", "_sd_s")] = spread[col]
+    table.insert(0, "seeds", g.size())
+    return table.reset_index()
+
+
+def build_parser() -> OneLineParser:
+    p = OneLineParser(prog=PROG, description="Simulate scenarios (base and CoMC) over seeds.")
+    p.add_argument("--scenario", default="2C", metavar="NAME|PATH|all", help="default 2C")
+    p.add_argument("--case", "--cases", dest="cases", default="base", help="base, comc or both")
+    p.add_argument("--seeds", type=int, default=None, help="run seeds 1..N")
+    p.add_argument("--seed-list", default=None, help="comma-separated seeds, e.g. 3,7")
+    p.add_argument("--duration", type=float, default=None, help="simulated s (default: scenario)")
+    p.add_argument("--step-length", type=float, default=0.1, help="SUMO step in s (default 0.1)")
+    p.add_argument("--drain", type=float, default=1800.0, help="max s after the demand ends")
+    p.add_argument("--out", type=Path, default=Path("results"), help="default ./results")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs")
+    p.add_argument("--force", action="store_true", help="redo complete runs")
+    p.add_argument("--keep-sumo-output", action="store_true", help="keep SUMO's raw XML outputs")
+    return p
+
+
+def _seeds(args, scenario: Scenario) -> list[int]:
+    if args.seed_list is not None and args.seeds is not None:
+        raise UsageError("give --seeds N or --seed-list, not both")
+    if args.seed_list is not None:
+        try:
+            seeds = [int(x) for x in args.seed_list.split(",") if x.strip()]
+        except ValueError:
+            raise UsageError(f"--seed-list {args.seed_list!r} must be integers") from None
+        if not seeds or min(seeds) < 0:
+            raise UsageError(f"--seed-list {args.seed_list!r} must be integers >= 0")
+        return seeds
+    if args.seeds is not None:
+        if args.seeds < 1:
+            raise UsageError(f"--seeds {args.seeds} must be >= 1")
+        return list(range(1, args.seeds + 1))
+    return list(scenario.seeds)
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    for c in cases:
+        if c not in CASES:
+            raise UsageError(f"unknown case {c!r}: give one of {', '.join(CASES)}")
+    if args.duration is not None and not (args.duration > 0):
+        raise UsageError(f"--duration {args.duration:g} must be > 0 s")
+    if args.workers < 1:
+        raise UsageError(f"--workers {args.workers} must be >= 1")
+    scenarios = load_scenarios(args.scenario)
+    specs = [
+        RunSpec(
+            scenario=s,
+            case=c,
+            seed=k,
+            duration_s=args.duration if args.duration is not None else s.duration_s,
+            step_length_s=args.step_length,
+            drain_s=args.drain,
+        )
+        for s in scenarios
+        for c in cases
+        for k in _seeds(args, s)
+    ]
+    _check_writable(args.out)
+    summaries = run_batch(
+        specs,
+        args.out,
+        workers=args.workers,
+        force=args.force,
+        keep_sumo_output=args.keep_sumo_output,
+    )
+    print(batch_table(summaries).to_string(index=False))
+    return 0
+
+
+def _check_writable(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(
+            f"output folder {out} is not writable ({exc.strerror}); choose --out"
+        ) from None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run_main(PROG, _main, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,223 @@
+"""The simulator: SUMO configuration files and a libsumo session. The only module that imports
+libsumo.
+
+libsumo runs one simulation per process and keeps it in C++ globals; :class:`SumoSession`
+owns that simulation for the length of a ``with`` block and refuses a second one in the same
+process, so nothing else in the package holds simulator state.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from comc_sumo.errors import ComcError
+
+
+class SimulationError(ComcError):
+    """SUMO could not start or failed while running; the message says where to look."""
+
+
+def sumo_binary() -> Path:
+    """The ``sumo`` binary of the pinned eclipse-sumo package."""
+    import sumo
+
+    return Path(sumo.SUMO_HOME) / "bin" / "sumo"
+
+
+def sumo_version() -> str:
+    """Version of the installed eclipse-sumo package (the pinned release)."""
+    from importlib.metadata import version
+
+    return version("eclipse-sumo")
+
+
+@dataclass(frozen=True)
+class SumoConfig:
+    """What one SUMO run reads and writes; :meth:`write` makes the ``.sumocfg`` of it."""
+
+    net_file: Path
+    route_file: Path
+    additional_files: tuple[Path, ...]
+    end_s: float
+    step_length_s: float = 0.1
+    seed: int = 0
+    tripinfo_file: Path | None = None
+    statistics_file: Path | None = None
+    collision_file: Path | None = None
+
+    def write(self, path: Path) -> Path:
+        """Write the configuration; ``sumo -c`` and ``sumo-gui -c`` open it as it is.
+
+        Files inside the configuration's folder are written relative to it (SUMO resolves
+        them from there), so a run folder stays valid when it is renamed or moved; others
+        (the network) are written as absolute paths.
+        """
+
+        def rel(p: Path) -> str:
+            inside = p.resolve().is_relative_to(path.parent.resolve())
+            return os.path.relpath(p, path.parent) if inside else str(p.resolve())
+
+        def opt(name: str, value: object) -> str:
+            return f'        <{name} value="{rel(value) if isinstance(value, Path) else value}"/>'
+
+        outputs = []
+        if self.tripinfo_file is not None:
+            outputs += [
+                opt("tripinfo-output", self.tripinfo_file),
+                # vehicles still driving (or waiting to be inserted) at the end are written
+                # too: a congested run must not look good by leaving its slowest out
+                opt("tripinfo-output.write-unfinished", "true"),
+            ]
+        if self.statistics_file is not None:
+            outputs.append(opt("statistic-output", self.statistics_file))
+        if self.collision_file is not None:
+            outputs.append(opt("collision-output", self.collision_file))
+        report = [opt("no-step-log", "true"), opt("duration-log.disable", "true")]
+        text = "\n".join(
+            [
+                '<?xml version="1.0" encoding="UTF-8"?>',
+                "<configuration>",
+                "    <input>",
+                opt("net-file", self.net_file),
+                opt("route-files", self.route_file),
+                opt(
+                    "additional-files",
+                    ",".join(rel(p) for p in self.additional_files),
+                ),
+                "    </input>",
+                "    <time>",
+                opt("begin", 0),
+                opt("end", self.end_s),
+                opt("step-length", self.step_length_s),
+                "    </time>",
+                "    <processing>",
+                # checks stay on; a collision is counted and its vehicles removed as SUMO does
+                opt("collision.check-junctions", "true"),
+                "    </processing>",
+                "    <random_number>",
+                opt("seed", self.seed),
+                "    </random_number>",
+                "    <output>",
+                # 4 decimals: crossing times to 0.1 ms, speeds to 0.1 mm/s
+                opt("precision", 4),
+                *outputs,
+                "    </output>",
+                "    <report>",
+                *report,
+                "    </report>",
+                "</configuration>",
+                "",
+            ]
+        )
+        path.write_text(text, encoding="utf-8")
+        return path
+
+
+class SumoSession:
+    """One libsumo simulation, open for the length of a ``with`` block.
+
+    >>> with SumoSession(cfg_path) as sim:   # doctest: +SKIP
+    ...     sim.run_until(600.0)
+    """
+
+    _open_in_process: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        config_file: Path,
+        extra_args: Sequence[str] = (),
+        console_log: Path | None = None,
+    ) -> None:
+        """``console_log``: where SUMO's own console messages go while the session is open
+        (its warnings are written straight to the process's stderr; a batch of runs would
+        otherwise bury the progress lines under them)."""
+        self.config_file = Path(config_file)
+        self.extra_args = tuple(extra_args)
+        self.console_log = console_log
+        self._lib = None
+        self._saved_fds: tuple[int, int] | None = None
+
+    def __enter__(self) -> SumoSession:
+        if SumoSession._open_in_process:
+            raise SimulationError(
+                "a SUMO simulation is already open in this process (libsumo allows one); "
+                "close it first or run in another process"
+            )
+        import libsumo
+
+        self._redirect_console()
+        try:
+            libsumo.start([str(sumo_binary()), "-c", str(self.config_file), *self.extra_args])
+        except libsumo.TraCIException as exc:
+            self._restore_console()
+            raise SimulationError(
+                f"SUMO did not start with {self.config_file}: {exc} (see {self.console_log})"
+            ) from None
+        SumoSession._open_in_process = True
+        self._lib = libsumo
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        try:
+            if self._lib is not None:
+                self._lib.close()
+        finally:
+            self._lib = None
+            SumoSession._open_in_process = False
+            self._restore_console()
+
+    def _redirect_console(self) -> None:
+        if self.console_log is None:
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self._saved_fds = (os.dup(1), os.dup(2))
+        fd = os.open(self.console_log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        os.dup2(fd, 1)
+        os.dup2(fd, 2)
+        os.close(fd)
+
+    def _restore_console(self) -> None:
+        if self._saved_fds is None:
+            return
+        out, err = self._saved_fds
+        os.dup2(out, 1)
+        os.dup2(err, 2)
+        os.close(out)
+        os.close(err)
+        self._saved_fds = None
+
+    @property
+    def lib(self):
+        """The libsumo module, for the adapter that controllers use (never stored globally)."""
+        if self._lib is None:
+            raise SimulationError("the SUMO session is not open (use it in a with block)")
+        return self._lib
+
+    @property
+    def time_s(self) -> float:
+        return self.lib.simulation.getTime()
+
+    def step(self) -> None:
+        """Advance one step."""
+        self.lib.simulationStep()
+
+    def run_until(self, t_s: float) -> None:
+        """Advance to simulated time t (in one call into SUMO: no per-step Python work)."""
+        self.lib.simulationStep(t_s)
+
+    def vehicles_expected(self) -> int:
+        """Vehicles in the network plus those still waiting to be inserted or loaded."""
+        return self.lib.simulation.getMinExpectedNumber()
+
+    def pending_vehicle_ids(self) -> tuple[str, ...]:
+        """Vehicles whose departure time has passed but which could not be inserted yet."""
+        return tuple(self.lib.simulation.getPendingVehicles())
+
+    def running_vehicle_ids(self) -> tuple[str, ...]:
+        return tuple(self.lib.vehicle.getIDList())

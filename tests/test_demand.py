@@ -1,0 +1,49 @@
+"""Seeded Poisson arrivals: reproducible, at the right rates, split over the lanes."""
+
+import gzip
+
+import numpy as np
+import pytest
+
+from comc_sumo.demand import MAINLINE, RAMP, make_arrivals, poisson_arrivals, write_routes
+from comc_sumo.vehicles import VehicleType
+
+
+def test_same_seed_same_arrivals_other_seed_others():
+    a = make_arrivals(2200, 500, 3600, seed=7)
+    assert a == make_arrivals(2200, 500, 3600, seed=7)
+    assert a != make_arrivals(2200, 500, 3600, seed=8)
+
+
+def test_ramp_flow_does_not_reshuffle_the_mainline():
+    main = [x for x in make_arrivals(2000, 300, 1800, seed=3) if x.path == MAINLINE]
+    assert main == [x for x in make_arrivals(2000, 500, 1800, seed=3) if x.path == MAINLINE]
+
+
+def test_rates_and_lane_split():
+    duration = 7200
+    arrivals = make_arrivals(2200, 500, duration, seed=1)
+    for lane in (0, 1):
+        n = sum(1 for x in arrivals if x.path == MAINLINE and x.lane == lane)
+        expected = 2200 * duration / 3600
+        assert abs(n - expected) < 5 * expected**0.5
+    n_ramp = sum(1 for x in arrivals if x.path == RAMP)
+    assert abs(n_ramp - 1000) < 5 * 1000**0.5
+    times = [x.depart_s for x in arrivals]
+    assert times == sorted(times) and times[0] >= 0 and times[-1] < duration
+
+
+def test_headways_are_exponential():
+    t = poisson_arrivals(1800, 36000, np.random.default_rng(0))
+    h = np.diff(t)
+    assert h.mean() == pytest.approx(2.0, rel=0.03)
+    assert h.std() / h.mean() == pytest.approx(1.0, abs=0.05)  # coefficient of variation
+
+
+def test_route_file_is_byte_identical_for_a_seed(tmp_path):
+    a = make_arrivals(2000, 300, 600, seed=5)
+    p1 = write_routes(a, VehicleType(), tmp_path / "a.rou.xml.gz")
+    p2 = write_routes(a, VehicleType(), tmp_path / "b.rou.xml.gz")
+    assert p1.read_bytes() == p2.read_bytes()
+    text = gzip.decompress(p1.read_bytes()).decode()
+    assert text.count("<vehicle ") == len(a) and 'carFollowModel="W99"' in text

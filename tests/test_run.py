@@ -1,0 +1,140 @@
+"""Short base-case simulations through libsumo: conservation, safety, measurement, determinism."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from comc_sumo import site
+from comc_sumo.measure import IDEAL_TT_S
+from comc_sumo.run import RunSpec, main, run_one
+from comc_sumo.scenario import load_scenario, parse_scenario
+
+SHORT_S = 300.0
+
+
+@pytest.fixture(scope="module")
+def base_1a(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    spec = RunSpec(scenario=load_scenario("1A"), case="base", seed=1, duration_s=SHORT_S)
+    summary = run_one(spec, out)
+    folder = spec.folder(out)
+    return summary, folder, pd.read_csv(folder / "vehicles.csv")
+
+
+def test_ideal_times_are_the_spec_values():
+    assert IDEAL_TT_S["mainline"] == pytest.approx(76.2)
+    assert IDEAL_TT_S["ramp"] == pytest.approx(55.2)
+
+
+def test_summary_has_the_required_keys(base_1a):
+    summary, folder, _ = base_1a
+    required = [
+        "scenario",
+        "case",
+        "seed",
+        "duration_s",
+        "step_length_s",
+        "n_mainline",
+        "n_ramp",
+        "mainline_tt_s",
+        "ramp_tt_s",
+        "all_tt_s",
+        "mainline_delay_s",
+        "ramp_delay_s",
+        "all_delay_s",
+        "unfinished",
+        "not_inserted",
+        "collisions",
+        "teleports",
+        "wall_s",
+    ]
+    on_disk = json.loads((folder / "summary.json").read_text())
+    assert set(required) <= set(on_disk)
+    assert on_disk["scenario"] == "1A" and on_disk["case"] == "base" and on_disk["seed"] == 1
+    assert summary["sumo_version"] == "1.28.0"
+
+
+def test_every_vehicle_is_accounted_for(base_1a):
+    summary, _, vehicles = base_1a
+    assert summary["loaded"] == len(vehicles) == summary["sumo_loaded"]
+    counts = vehicles["status"].value_counts().to_dict()
+    assert sum(counts.values()) == len(vehicles)
+    # the drain empties the network: every vehicle of the demand was measured
+    assert counts == {"measured": len(vehicles)}
+    assert summary["n_mainline"] + summary["n_ramp"] == len(vehicles)
+    assert summary["sumo_inserted"] == len(vehicles) and summary["sumo_running"] == 0
+
+
+def test_no_collision_no_teleport(base_1a):
+    summary, folder, _ = base_1a
+    assert summary["collisions"] == 0 and summary["teleports"] == 0
+    assert pd.read_csv(folder / "collisions.csv").empty
+
+
+def test_travel_times_are_physical(base_1a):
+    _, _, v = base_1a
+    m = v[v["status"] == "measured"]
+    assert (m["delay_s"] >= -0.01).all()  # nobody beats the design speed
+    assert (m["travel_time_s"] == m["exit_s"] - m["entry_s"]).all()
+    assert (m["depart"] >= m["depart_scheduled_s"] - 1e-6).all()
+    assert (m["entry_s"] > m["depart"]).all() and (m["arrival"] > m["exit_s"]).all()
+    assert set(m["path"]) == {"mainline", "ramp"}
+
+
+def test_speed_cells_cover_the_stated_range(base_1a):
+    _, folder, _ = base_1a
+    cells = pd.read_csv(folder / "speed_cells.csv")
+    assert cells["x_from_m"].min() == 500.0 and cells["x_to_m"].max() == site.END_X
+    assert cells["time_from_s"].min() == 0.0 and cells["time_to_s"].max() == SHORT_S
+    assert len(cells) == cells["x_from_m"].nunique() * cells["time_from_s"].nunique()
+    assert cells["x_from_m"].nunique() == 23  # 500..2700 in 100 m, the last one 40 m long
+    speeds = cells["speed_kmh"].dropna()
+    assert len(speeds) > 0.8 * len(cells)
+    assert (speeds > 0).all() and (speeds <= 120.0 + 1e-6).all()
+
+
+def test_same_seed_identical_per_vehicle_table(base_1a, tmp_path):
+    _, folder, _ = base_1a
+    spec = RunSpec(scenario=load_scenario("1A"), case="base", seed=1, duration_s=SHORT_S)
+    run_one(spec, tmp_path)
+    assert (spec.folder(tmp_path) / "vehicles.csv").read_bytes() == (
+        folder / "vehicles.csv"
+    ).read_bytes()
+    assert (spec.folder(tmp_path) / "speed_cells.csv").read_bytes() == (
+        folder / "speed_cells.csv"
+    ).read_bytes()
+
+
+def test_light_traffic_has_almost_no_mainline_delay(tmp_path):
+    light = parse_scenario({"name": "light", "demand": {"q_m_vph_per_lane": 500, "q_r_vph": 100}})
+    summary = run_one(RunSpec(scenario=light, case="base", seed=2, duration_s=600.0), tmp_path)
+    assert summary["n_mainline"] > 100
+    assert 0 <= summary["mainline_delay_s"] < 1.0
+
+
+def test_cli_writes_the_run_folder(tmp_path, capsys):
+    argv = ["--scenario", "1A", "--case", "base", "--seeds", "1", "--duration", "120"]
+    assert main([*argv, "--out", str(tmp_path), "--workers", "1"]) == 0
+    assert (tmp_path / "1A" / "base" / "seed-1" / "summary.json").is_file()
+    assert "1A" in capsys.readouterr().out
+    # a second call skips the complete run
+    assert main([*argv, "--out", str(tmp_path), "--workers", "1"]) == 0
+    assert "skipped" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["--scenario", "nope"], "unknown scenario"),
+        (["--scenario", "1A", "--duration", "-5"], "--duration"),
+        (["--scenario", "1A", "--seeds", "0"], "--seeds"),
+        (["--scenario", "1A", "--case", "magic"], "unknown case"),
+        (["--scenario", "1A", "--seed-list", "a,b"], "--seed-list"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+    assert not any(tmp_path.iterdir())  # nothing written

@@ -1,0 +1,29 @@
+"""The CAV type in SUMO holds the optimiser's headway h(v)."""
+
+import pytest
+
+from comc_sumo.calibrate import platoon_headways
+from comc_sumo.errors import ParameterError
+from comc_sumo.params import ModelParams
+from comc_sumo.vehicles import VehicleType
+
+
+def test_platoon_at_85_kmh_holds_h_of_v(tmp_path):
+    h = platoon_headways(VehicleType(), 85.0, tmp_path)
+    expected = ModelParams().headway_s(85.0 / 3.6)  # 1.148 s
+    assert len(h) == 11
+    assert abs(h.mean() / expected - 1) < 0.03
+    assert (abs(h / expected - 1) < 0.03).all()
+
+
+def test_vehicle_type_matches_the_spec():
+    v = VehicleType()
+    p = ModelParams()
+    assert (v.min_gap_m, v.cc1_s, v.length_m) == (p.cc0_m, p.cc1_s, p.length_m)
+    xml = v.to_xml()
+    assert 'carFollowModel="W99"' in xml and 'minGap="1.5"' in xml and 'cc1="0.9"' in xml
+
+
+def test_bad_vehicle_parameter_is_named():
+    with pytest.raises(ParameterError, match="cc2_m"):
+        VehicleType(cc2_m=-1)
