@@ -33,11 +33,11 @@ def main() -> None:
         cfg, _ = prepare_run_files(spec, Path(tmp))
         lib_s, bin_s = [], []
         for _ in range(args.repeat):
-            wall_s, end_s = simulate(spec, cfg)
-            lib_s.append(wall_s)
+            result = simulate(spec, cfg)
+            lib_s.append(result.wall_s)
             t0 = time.perf_counter()
             subprocess.run(
-                [str(sumo_binary()), "-c", str(cfg), "--end", str(end_s)],
+                [str(sumo_binary()), "-c", str(cfg), "--end", str(result.end_s)],
                 check=True,
                 capture_output=True,
             )

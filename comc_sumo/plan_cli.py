@@ -112,19 +112,12 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.qr is not None or args.max_ramp_flow:
         raise UsageError("--qr and --max-ramp-flow need --qm VPH_PER_LANE")
     scenarios = load_scenarios(args.scenario or "all")
-    rows = [_scenario_row(s, solve_plan_for(s, **overrides)) for s in scenarios]
+    rows = [_scenario_row(s, s.plan(**overrides)) for s in scenarios]
     if args.json:
         print(json.dumps(rows if len(rows) > 1 else rows[0]))
     else:
         print(_scenario_table(rows))
     return 0
-
-
-def solve_plan_for(scenario: Scenario, **overrides: float | None) -> PlanResult:
-    """The plan of a scenario's demand with its own parameters (and optional overrides)."""
-    return solve_plan(
-        scenario.q_m_vph_per_lane, scenario.q_r_vph, params=scenario.params, **overrides
-    )
 
 
 def format_plan(result: PlanResult) -> str:

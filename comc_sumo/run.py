@@ -27,10 +27,12 @@ import pandas as pd
 
 from comc_sumo import measure, site
 from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
+from comc_sumo.plan import NoPlan, Plan
 from comc_sumo.scenario import Scenario, load_scenarios
-from comc_sumo.session import SumoConfig, SumoSession, sumo_version
+from comc_sumo.session import LibsumoSimulator, SumoConfig, SumoSession, sumo_version
 from comc_sumo.vehicles import VehicleType
 
 PROG = "python -m comc_sumo.run"
@@ -105,18 +107,48 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
     return config.write(folder / "run.sumocfg"), arrivals
 
 
-def simulate(spec: RunSpec, config_file: Path) -> tuple[float, float]:
-    """Run SUMO over the demand and the drain; returns (wall time, simulated end time) in s."""
-    if spec.case == "comc":
-        raise UsageError("the CoMC controller is not available yet: run --case base")
+def comc_plan(scenario: Scenario) -> Plan:
+    """The scenario's plan, or a one-line error saying what to do when none exists."""
+    result = scenario.plan()
+    if isinstance(result, NoPlan):
+        raise ComcError(
+            f"scenario {scenario.name} has no feasible CoMC plan ({result.reason}); lower the "
+            f"ramp volume to at most {result.max_ramp_flow_vph} veh/h or run --case base"
+        )
+    return result
+
+
+@dataclass
+class SimResult:
+    wall_s: float
+    end_s: float
+    controller: CoMCController | None = None
+
+
+def simulate(spec: RunSpec, config_file: Path) -> SimResult:
+    """Run SUMO over the demand and the drain (with the controller for ``comc``)."""
+    end = spec.duration_s + spec.drain_s
     t0 = time.perf_counter()
-    with SumoSession(config_file, console_log=config_file.parent / "sumo.log") as sim:
-        sim.run_until(spec.duration_s)
-        end = spec.duration_s + spec.drain_s
-        while sim.vehicles_expected() > 0 and sim.time_s < end - 1e-9:
-            sim.run_until(min(sim.time_s + DRAIN_CHUNK_S, end))
-        end_s = sim.time_s
-    return time.perf_counter() - t0, end_s
+    with SumoSession(config_file, console_log=config_file.parent / "sumo.log") as session:
+        if spec.case == "base":
+            # no Python in the loop: SUMO runs each stretch in one call
+            session.run_until(spec.duration_s)
+            while session.vehicles_expected() > 0 and session.time_s < end - 1e-9:
+                session.run_until(min(session.time_s + DRAIN_CHUNK_S, end))
+            return SimResult(time.perf_counter() - t0, session.time_s)
+        controller = CoMCController(
+            LibsumoSimulator(session),
+            comc_plan(spec.scenario),
+            spec.scenario.params,
+            ControllerConfig(demand_end_s=spec.duration_s),
+        )
+        while session.time_s < spec.duration_s - 1e-9 or (
+            session.vehicles_expected() > 0 and session.time_s < end - 1e-9
+        ):
+            session.step()
+            controller.step()
+        controller.close()
+        return SimResult(time.perf_counter() - t0, session.time_s, controller)
 
 
 def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) -> dict:
@@ -127,7 +159,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
         shutil.rmtree(tmp)
     try:
         config_file, arrivals = prepare_run_files(spec, tmp)
-        wall_s, end_s = simulate(spec, config_file)
+        result = simulate(spec, config_file)
         vehicles = measure.per_vehicle_table(
             arrivals,
             measure.read_crossings(tmp / measure.CROSSINGS_FILE),
@@ -145,11 +177,12 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             "duration_s": spec.duration_s,
             "step_length_s": spec.step_length_s,
             "drain_s": spec.drain_s,
-            "end_s": end_s,
+            "end_s": result.end_s,
             **measure.travel_time_summary(vehicles),
             "collisions": len(collisions),
             **measure.read_statistics(tmp / "statistics.xml"),
-            "wall_s": round(wall_s, 3),
+            **_controller_outputs(result.controller, spec, tmp),
+            "wall_s": round(result.wall_s, 3),
             "sumo_version": sumo_version(),
             "package_version": package_version(),
             "vehicle": dataclasses.asdict(spec.vehicle),
@@ -174,6 +207,19 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _controller_outputs(controller: CoMCController | None, spec: RunSpec, folder: Path) -> dict:
+    """Write the cycle log, member and trace tables; the summary's controller keys."""
+    if controller is None:
+        return {}
+    controller.cycle_table().to_csv(folder / "cycles.csv", index=False)
+    controller.member_table().to_csv(folder / "members.csv", index=False)
+    controller.trace_table().to_csv(folder / "trace.csv", index=False)
+    return {
+        **controller.summary(),
+        "expected_cycles": spec.scenario.q_r_vph * spec.duration_s / 3600.0 / controller.n,
+    }
 
 
 def read_summary(folder: Path) -> dict | None:
@@ -303,6 +349,9 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers} must be >= 1")
     scenarios = load_scenarios(args.scenario)
+    if "comc" in cases:
+        for s in scenarios:
+            comc_plan(s)  # refuse an infeasible demand before any run starts
     specs = [
         RunSpec(
             scenario=s,

@@ -29,6 +29,7 @@ from typing import Any
 from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.params import ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
+from comc_sumo.plan import PlanResult, solve_plan
 
 _TOP_KEYS = {"name", "description", "duration_s", "seeds", "demand", "params", "reference"}
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph"}
@@ -68,6 +69,10 @@ class Scenario:
     # case ("base" | "comc") -> measure -> value; the study's VISSIM results
     reference_results: Mapping[str, Mapping[str, float]] = field(default_factory=dict, hash=False)
     source: Path | None = None
+
+    def plan(self, **overrides: float | None) -> PlanResult:
+        """The CoMC plan of this demand with the scenario's parameters (and overrides)."""
+        return solve_plan(self.q_m_vph_per_lane, self.q_r_vph, params=self.params, **overrides)
 
 
 def known_scenarios() -> list[str]:

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 from comc_sumo.errors import ComcError
 
@@ -221,3 +221,120 @@ class SumoSession:
 
     def running_vehicle_ids(self) -> tuple[str, ...]:
         return tuple(self.lib.vehicle.getIDList())
+
+
+class VehicleState(NamedTuple):
+    """What a controller reads of a vehicle: where it is and how fast it goes."""
+
+    edge: str
+    lane: int
+    pos_m: float  # position of the front on its lane
+    speed_mps: float
+
+
+class LibsumoSimulator:
+    """The narrow interface a controller uses to see and steer the simulation.
+
+    Everything the CoMC controller needs, and nothing more; the controller never imports
+    libsumo. Watched vehicles are read through one subscription call per step.
+    """
+
+    def __init__(self, session: SumoSession) -> None:
+        lib = session.lib
+        self._lib = lib
+        self._veh = lib.vehicle
+        self._vars = (lib.VAR_ROAD_ID, lib.VAR_LANE_INDEX, lib.VAR_LANEPOSITION, lib.VAR_SPEED)
+        self.step_length_s = lib.simulation.getDeltaT()
+
+    # -- reading --------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self._lib.simulation.getTime()
+
+    def departed(self) -> tuple[str, ...]:
+        """Vehicles inserted in the last step."""
+        return tuple(self._lib.simulation.getDepartedIDList())
+
+    def watch(self, veh: str) -> None:
+        self._veh.subscribe(veh, self._vars)
+
+    def unwatch(self, veh: str) -> None:
+        self._veh.unsubscribe(veh)
+
+    def watched(self) -> dict[str, VehicleState]:
+        """States of every watched vehicle still in the network, from one call."""
+        road, lane, pos, speed = self._vars
+        out = {}
+        for veh, r in self._veh.getAllSubscriptionResults().items():
+            edge = r.get(road, "")
+            if edge:  # a teleporting vehicle reports no road
+                out[veh] = VehicleState(edge, r[lane], r[pos], r[speed])
+        return out
+
+    def state(self, veh: str) -> VehicleState | None:
+        """One vehicle's state now, or None if it is not in the network."""
+        try:
+            edge = self._veh.getRoadID(veh)
+        except self._lib.TraCIException:
+            return None
+        if not edge:
+            return None
+        v = self._veh
+        return VehicleState(edge, v.getLaneIndex(veh), v.getLanePosition(veh), v.getSpeed(veh))
+
+    def lane_vehicles(self, lane_id: str) -> tuple[str, ...]:
+        return tuple(self._lib.lane.getLastStepVehicleIDs(lane_id))
+
+    def leader(self, veh: str, dist_m: float) -> tuple[str, float] | None:
+        """Leader on the same lane within dist and the gap (back of leader to own front)."""
+        res = self._veh.getLeader(veh, dist_m)
+        return (res[0], res[1] + self._veh.getMinGap(veh)) if res and res[0] else None
+
+    def follower(self, veh: str, dist_m: float) -> tuple[str, float] | None:
+        """Follower on the same lane within dist and the gap (own back to its front)."""
+        fid, gap = self._veh.getFollower(veh, dist_m)
+        return (fid, gap + self._veh.getMinGap(fid)) if fid else None
+
+    def lane_change_mode(self, veh: str) -> int:
+        return self._veh.getLaneChangeMode(veh)
+
+    def accel_mps2(self, veh: str) -> float:
+        return self._veh.getAccel(veh)
+
+    # -- steering ---------------------------------------------------------------------------
+    def stop_at(self, veh: str, edge: str, pos_m: float) -> None:
+        """Stop the vehicle at pos on edge until :meth:`cancel_stop` (duration: forever)."""
+        self._veh.setStop(veh, edge, pos_m, 0, 1e9)
+
+    def cancel_stop(self, veh: str) -> None:
+        """Let a vehicle go: resume it if it stands at its stop, else drop the stop."""
+        if self._veh.isStopped(veh):
+            self._veh.resume(veh)
+        elif self._veh.getStops(veh):
+            self._veh.replaceStop(veh, 0, "")
+
+    def command_speed(self, veh: str, speed_mps: float) -> None:
+        """Hold this speed next step; SUMO's safety checks stay on (speed mode untouched)."""
+        self._veh.setSpeed(veh, speed_mps)
+
+    def release_speed(self, veh: str) -> None:
+        self._veh.setSpeed(veh, -1)
+
+    def set_lane_change_mode(self, veh: str, mode: int) -> None:
+        self._veh.setLaneChangeMode(veh, mode)
+
+    def set_accel(self, veh: str, accel_mps2: float) -> None:
+        self._veh.setAccel(veh, accel_mps2)
+
+    def set_speed_factor(self, veh: str, factor: float) -> None:
+        self._veh.setSpeedFactor(veh, factor)
+
+    def set_lc_parameter(self, veh: str, name: str, value: float) -> None:
+        self._veh.setParameter(veh, f"laneChangeModel.{name}", str(value))
+
+    def change_permissions(self, lane_id: str, direction: int) -> tuple[str, ...]:
+        """Classes allowed to change out of the lane (direction -1: right, 1: left)."""
+        return tuple(self._lib.lane.getChangePermissions(lane_id, direction))
+
+    def set_change_permissions(self, lane_id: str, classes: Sequence[str], direction: int) -> None:
+        self._lib.lane.setChangePermissions(lane_id, list(classes), direction)

@@ -55,6 +55,14 @@ RAMP_ENTRY_POS_M = 100.0
 EXIT_X = END_X - 100.0
 
 RAMP_EDGE = "ramp"
+
+# The Waiting Position (CoMC): ramp vehicles stop here, 260 m before MP (ramp position 440 m).
+# From rest, 260 m bring a platoon vehicle to any v_C < v_O = 120 km/h at MP at 0.8 a_max
+# (2.2 m/s^2 needs 252 m for 119.9 km/h; the six plans need at most 175 m for 100 km/h), the
+# rest of a_max is headroom for the controller's feedback. Behind it, the 440 m of ramp hold
+# the n_max = 20 queue (20 x 5.87 m = 117 m) and the 51 m a 60 km/h vehicle needs to stop at
+# b = 2.75 m/s^2, with room to spare for queues longer than a platoon.
+WP_TO_MP_M = 260.0
 NET_FILE = NETWORK_DIR / "site.net.xml"
 PLAIN_PREFIX = NETWORK_DIR / "site"
 
@@ -148,7 +156,7 @@ def mainline_x(edge_id: str, lane_pos_m: float) -> float | None:
 # -- network sources ---------------------------------------------------------------------
 
 # Solid line: emergency and authority vehicles may still cross it; our vehicles may not.
-_BANNED_CHANGE = "emergency authority"
+BANNED_CHANGE_CLASSES = ("emergency", "authority")
 
 
 def plain_xml() -> dict[str, str]:
@@ -161,10 +169,11 @@ def plain_xml() -> dict[str, str]:
     edges, cons = [], []
     node_of = {x: f"n{i}" for i, x in _nodes()}
     static = {s.edge_id for s in static_ban_sections()}
+    banned = " ".join(BANNED_CHANGE_CLASSES)
     for s in SECTIONS:
         lanes = []
         if s.edge_id in static:
-            lanes.append(f'        <lane index="{s.inner_lane}" changeRight="{_BANNED_CHANGE}"/>')
+            lanes.append(f'        <lane index="{s.inner_lane}" changeRight="{banned}"/>')
         body = "\n".join(lanes)
         edges.append(
             f'    <edge id="{s.edge_id}" from="{node_of[s.x0]}" to="{node_of[s.x1]}" '
