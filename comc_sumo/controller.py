@@ -214,6 +214,7 @@ class CoMCController:
         self._next_trace = 0.0
         self._halt_since: dict[str, float] = {}
         self._registered: dict[str, float] = {}  # vehicle -> when it joined the queue
+        self._released: set[str] = set()  # released once: never queued again
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
 
     # -- the per-step entry point --------------------------------------------------------
@@ -258,6 +259,8 @@ class CoMCController:
         on_ramp.sort(key=lambda vs: -vs[1].pos_m)
         queue = []
         for veh, st in on_ramp:  # the queue is the registered prefix, without holes
+            if veh in self._released:
+                continue  # released by an aborted cycle and driving on by itself
             if veh not in self._registered and st.speed_mps >= QUEUE_SPEED_MPS:
                 break
             self._registered.setdefault(veh, self.sim.time_s)
@@ -462,13 +465,20 @@ class CoMCController:
         if k_rel < c.n_planned:
             c.reason = f"released {k_rel} of {c.n_planned}: gap {gap:.2f} s"
         states_now = [self.sim.state(veh) for veh in c.queue[:k_rel]]
-        k_rel = next((k for k, st in enumerate(states_now) if st is None), k_rel)
+        k_rel = next(
+            (k for k, st in enumerate(states_now) if st is None or st.edge != site.RAMP_EDGE),
+            k_rel,
+        )
+        if k_rel < 1:
+            self._end_cycle(c, "aborted", "platoon left the WP", t)
+            return
         c.t_release, c.t_f_pred_at_release, c.n_released = t, t_f_pred, k_rel
         for k, (veh, st) in enumerate(zip(c.queue[:k_rel], states_now, strict=False)):
             # a member still moving up in the queue is held from now and launches from
             # where it comes to rest (W99 creeps up slowly after a release)
             x0 = site.mainline_x(st.edge, st.pos_m) + st.speed_mps**2 / (2 * STOP_DECEL_MPS2)
             t_reg = self._registered.pop(veh, math.nan)
+            self._released.add(veh)
             due = t_f_pred - (k_rel - k) * self.h_c
             ref = launch_to_arrive(x0, site.MP_X, due, self.v_c, self.a_launch)
             m = Member(veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg)

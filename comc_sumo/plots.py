@@ -33,3 +33,128 @@ def plot_max_ramp_flow(df: pd.DataFrame, path: Path) -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+ROLE_STYLE = {
+    "leader": dict(color="black", lw=1.6, label="leader of F (L)"),
+    "facilitating": dict(color="tab:red", lw=2.2, label="facilitating vehicle (F)"),
+    "follower": dict(color="0.6", lw=0.8, label="F's followers"),
+    "platoon": dict(color="tab:blue", lw=1.4, label="platoon (ramp, then outer lane)"),
+}
+
+
+def plot_time_space(
+    trace: pd.DataFrame,
+    cycle: pd.Series,
+    marks_m: dict[str, float],
+    title: str,
+    path: Path,
+) -> Path:
+    """Time-space diagram of one cycle on the mainline coordinate.
+
+    ``trace`` has columns time_s, id, role, x_m (ramp positions mapped onto the mainline
+    coordinate, so the platoon is drawn where it will merge); ``marks_m`` names positions
+    drawn as horizontal lines (SC, d*, WP, MP, EM); ``cycle`` is the row of the cycle log.
+    """
+    fig, ax = plt.subplots(figsize=(8.0, 5.6), dpi=120)
+    seen = set()
+    order = ["follower", "leader", "platoon", "facilitating"]
+    for role in order:
+        for _, g in trace[trace["role"] == role].groupby("id"):
+            style = dict(ROLE_STYLE[role])
+            if role in seen:
+                style.pop("label")
+            seen.add(role)
+            ax.plot(g["time_s"], g["x_m"], **style)
+    for name, x in marks_m.items():
+        ax.axhline(x, color="tab:green" if name.startswith("MP") else "0.4", lw=0.8, ls="--")
+        ax.annotate(
+            name,
+            (1.0, x),
+            xycoords=("axes fraction", "data"),
+            xytext=(4, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize=8,
+        )
+    for name, t in (("request", cycle["t_request_s"]), ("release", cycle["t_release_s"])):
+        if pd.notna(t):
+            ax.axvline(t, color="0.7", lw=0.8, ls=":")
+            ax.annotate(
+                name,
+                (t, 0.01),
+                xycoords=("data", "axes fraction"),
+                rotation=90,
+                fontsize=8,
+                va="bottom",
+                ha="right",
+            )
+    lo = min(marks_m.values()) - 150.0
+    ax.set_ylim(lo, max(marks_m.values()) + 100.0)
+    t0, t1 = cycle["t_request_s"] - 5.0, cycle["t_end_s"] + 20.0
+    ax.set_xlim(t0, t1)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("position along the mainline x [m]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.25)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout(rect=(0, 0, 0.93, 1))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_speed_contours(
+    panels: dict[tuple[str, str], pd.DataFrame],
+    mp_x: float,
+    merge_end_x: float,
+    end_x: float,
+    path: Path,
+) -> Path:
+    """The study's Fig. 6: mean speed in 5-min x 100-m cells, base and CoMC side by side.
+
+    ``panels`` maps (scenario, case) to cells with columns time_from_s, x_from_m, speed_kmh.
+    One colour scale for all panels; the merging area is marked by dashed lines.
+    """
+    scenarios = sorted({s for s, _ in panels})
+    cases = sorted({c for _, c in panels})
+    fig, axes = plt.subplots(
+        len(scenarios),
+        len(cases),
+        figsize=(4.2 * len(cases), 2.5 * len(scenarios) + 0.6),
+        dpi=110,
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+    )
+    image = None
+    for i, sc in enumerate(scenarios):
+        for j, case in enumerate(cases):
+            ax = axes[i][j]
+            cells = panels.get((sc, case))
+            if cells is None:
+                ax.set_visible(False)
+                continue
+            grid = cells.pivot(index="x_from_m", columns="time_from_s", values="speed_kmh")
+            t = [*grid.columns, grid.columns[-1] + 300.0]
+            x = [*grid.index, end_x]  # the last cell ends at the network end
+            image = ax.pcolormesh(
+                [v / 60.0 for v in t], x, grid.values, cmap="RdYlGn", vmin=0, vmax=120
+            )
+            for xm in (mp_x, merge_end_x):
+                ax.axhline(xm, color="k", lw=0.7, ls="--")
+            ax.set_title(f"{sc} {case}", fontsize=9)
+            if j == 0:
+                ax.set_ylabel("x [m]")
+            if i == len(scenarios) - 1:
+                ax.set_xlabel("time [min]")
+    if image is not None:
+        cbar = fig.colorbar(image, ax=axes, shrink=0.9)
+        cbar.set_label("mean speed [km/h]")
+    fig.suptitle("Mean speed, all lanes, all seeds (dashed: merging area)", fontsize=10)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -18,7 +18,7 @@ import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from multiprocessing import get_context
 from pathlib import Path
@@ -31,9 +31,9 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
 from comc_sumo.plan import NoPlan, Plan
+from comc_sumo.report import markdown_table, study_table
 from comc_sumo.scenario import Scenario, load_scenarios
 from comc_sumo.session import LibsumoSimulator, SumoConfig, SumoSession, sumo_version
-from comc_sumo.vehicles import VehicleType
 
 PROG = "python -m comc_sumo.run"
 CASES = ("base", "comc")
@@ -60,7 +60,6 @@ class RunSpec:
     # After the demand stops, the simulation goes on until the network is empty (at most
     # drain_s): every vehicle of the demand is measured, the slowest included.
     drain_s: float = 1800.0
-    vehicle: VehicleType = field(default_factory=VehicleType)
 
     def __post_init__(self) -> None:
         if self.case not in CASES:
@@ -90,7 +89,7 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
         )
     s = spec.scenario
     arrivals = make_arrivals(s.q_m_vph_per_lane, s.q_r_vph, spec.duration_s, spec.seed)
-    routes = write_routes(arrivals, spec.vehicle, folder / "routes.rou.xml.gz")
+    routes = write_routes(arrivals, s.vehicle, folder / "routes.rou.xml.gz")
     detectors = folder / "detectors.add.xml"
     detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")
     config = SumoConfig(
@@ -185,7 +184,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             "wall_s": round(result.wall_s, 3),
             "sumo_version": sumo_version(),
             "package_version": package_version(),
-            "vehicle": dataclasses.asdict(spec.vehicle),
+            "vehicle": dataclasses.asdict(spec.scenario.vehicle),
             "scenario_file": str(spec.scenario.source) if spec.scenario.source else None,
             "scenario_toml": (
                 spec.scenario.source.read_text(encoding="utf-8") if spec.scenario.source else None
@@ -278,36 +277,12 @@ def _progress(s: dict, done: int, total: int) -> str:
     )
 
 
-TABLE_COLUMNS = [
-    "mainline_tt_s",
-    "ramp_tt_s",
-    "all_tt_s",
-    "mainline_delay_s",
-    "ramp_delay_s",
-    "all_delay_s",
-    "unfinished",
-    "not_inserted",
-    "collisions",
-    "teleports",
-]
-
-
-def batch_table(summaries: Sequence[dict]) -> pd.DataFrame:
-    """Mean and standard deviation over seeds per scenario and case."""
-    df = pd.DataFrame(summaries)
-    g = df.groupby(["scenario", "case"])[TABLE_COLUMNS]
-    table = g.mean().round(2)
-    spread = g.std(ddof=1).round(2)
-    for col in ("all_delay_s", "mainline_delay_s", "ramp_delay_s"):
-        table[col.replace("_s", "_sd_s")] = spread[col]
-    table.insert(0, "seeds", g.size())
-    return table.reset_index()
-
-
 def build_parser() -> OneLineParser:
     p = OneLineParser(prog=PROG, description="Simulate scenarios (base and CoMC) over seeds.")
     p.add_argument("--scenario", default="2C", metavar="NAME|PATH|all", help="default 2C")
-    p.add_argument("--case", "--cases", dest="cases", default="base", help="base, comc or both")
+    p.add_argument(
+        "--case", "--cases", dest="cases", default="base,comc", help="base, comc or base,comc"
+    )
     p.add_argument("--seeds", type=int, default=None, help="run seeds 1..N")
     p.add_argument("--seed-list", default=None, help="comma-separated seeds, e.g. 3,7")
     p.add_argument("--duration", type=float, default=None, help="simulated s (default: scenario)")
@@ -373,7 +348,15 @@ def _main(argv: Sequence[str] | None) -> int:
         force=args.force,
         keep_sumo_output=args.keep_sumo_output,
     )
-    print(batch_table(summaries).to_string(index=False))
+    table = study_table(pd.DataFrame(summaries))
+    print(markdown_table(table), end="")
+    flagged = [
+        f"{s['scenario']} {s['case']} seed {s['seed']}"
+        for s in summaries
+        if s["case"] == "comc" and (s["collisions"] or s["teleports"])
+    ]
+    if flagged:
+        print("collisions or teleports in CoMC runs: " + ", ".join(flagged))
     return 0
 
 

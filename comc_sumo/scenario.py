@@ -14,6 +14,7 @@ File layout (see ``scenarios/1A.toml``)::
     q_m_vph_per_lane = 2000          # upstream volume per lane
     q_r_vph = 300                    # ramp volume
     [params]                         # optional overrides of ModelParams (rho, w_m, ...)
+    [vehicle]                        # optional overrides of the CAV type (cc2_m, speed_dev, ...)
     [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
     [reference.base] / [reference.comc]  # optional: the study's results, spec section 4
 """
@@ -30,8 +31,18 @@ from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.params import ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import PlanResult, solve_plan
+from comc_sumo.vehicles import VehicleType
 
-_TOP_KEYS = {"name", "description", "duration_s", "seeds", "demand", "params", "reference"}
+_TOP_KEYS = {
+    "name",
+    "description",
+    "duration_s",
+    "seeds",
+    "demand",
+    "params",
+    "vehicle",
+    "reference",
+}
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph"}
 _REFERENCE_PLAN_KEYS = {"v_c_kmh", "d_m", "n"}
 _REFERENCE_RESULT_KEYS = {
@@ -64,6 +75,7 @@ class Scenario:
     duration_s: float = 7200.0
     seeds: tuple[int, ...] = tuple(range(1, 11))
     params: ModelParams = field(default_factory=ModelParams)
+    vehicle: VehicleType = field(default_factory=VehicleType)
     description: str = ""
     reference_plan: ReferencePlan | None = None
     # case ("base" | "comc") -> measure -> value; the study's VISSIM results
@@ -150,6 +162,11 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     except ComcError as exc:
         raise ScenarioError(f"{where}: params.{exc}") from None
 
+    try:
+        vehicle = VehicleType().replace(**_table(data, "vehicle", where))
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+
     reference = _table(data, "reference", where)
     _no_unknown(reference, {"plan", *REFERENCE_CASES}, "reference.", where)
     ref_plan = None
@@ -180,6 +197,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         duration_s=float(duration),
         seeds=tuple(seeds),
         params=params,
+        vehicle=vehicle,
         description=str(data.get("description", "")),
         reference_plan=ref_plan,
         reference_results=ref_results,

@@ -1,0 +1,198 @@
+"""Tables and figures from saved results, without simulating: ``python -m comc_sumo.report``.
+
+* default: ``<out>/summary.csv`` (mean and spread over seeds per scenario and case, the change
+  CoMC vs base, the study's figures beside them), ``<out>/summary.md`` (the same as a
+  markdown table) and ``<out>/speed_contours.png``;
+* ``--time-space SCENARIO/CASE/seed-K [--cycle N]``: the time-space diagram of a cycle.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from comc_sumo import site
+from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.errors import ComcError
+
+PROG = "python -m comc_sumo.report"
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A CSV of a results folder, or a one-line error saying which file and what to do."""
+    try:
+        return pd.read_csv(path)
+    except FileNotFoundError:
+        raise ComcError(f"{path} is missing: re-run that run (python -m comc_sumo.run)") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ComcError(f"{path} is corrupt ({exc}); re-run that run with --force") from None
+
+
+MEASURES = (
+    "mainline_tt_s",
+    "ramp_tt_s",
+    "all_tt_s",
+    "mainline_delay_s",
+    "ramp_delay_s",
+    "all_delay_s",
+)
+SAFETY = ("collisions", "teleports", "unfinished", "not_inserted")
+
+
+def run_folders(out: Path) -> list[Path]:
+    """Every complete run folder under out (<scenario>/<case>/seed-<k>/summary.json)."""
+    return sorted(p.parent for p in out.glob("*/*/seed-*/summary.json"))
+
+
+def read_summaries(out: Path) -> pd.DataFrame:
+    """One row per complete run; a corrupt summary is an error naming the file."""
+    rows = []
+    for folder in run_folders(out):
+        path = folder / "summary.json"
+        try:
+            rows.append(json.loads(path.read_text(encoding="utf-8")))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ComcError(f"{path} is corrupt ({exc}); re-run that run with --force") from None
+    if not rows:
+        raise ComcError(f"no complete runs under {out}: run python -m comc_sumo.run first")
+    return pd.DataFrame(rows)
+
+
+def study_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per scenario and case: mean and standard deviation over seeds, change vs base, study."""
+    from comc_sumo.scenario import load_scenario
+
+    g = runs.groupby(["scenario", "case"])
+    table = g[list(MEASURES)].mean()
+    for m in MEASURES:
+        table[f"{m}_sd"] = g[m].std(ddof=1)
+    for m in SAFETY:
+        table[m] = g[m].sum()
+    table.insert(0, "seeds", g.size())
+    table = table.reset_index()
+    base = table[table["case"] == "base"].set_index("scenario")
+    for m in ("all_delay_s", "mainline_delay_s", "ramp_delay_s"):
+        ref = table["scenario"].map(base[m]) if len(base) else float("nan")
+        table[f"{m}_change_pct"] = 100.0 * (table[m] - ref) / ref
+    study = []
+    for name, case in zip(table["scenario"], table["case"], strict=True):
+        try:
+            ref = load_scenario(name).reference_results.get(case, {})
+        except ComcError:
+            ref = {}
+        study.append({f"study_{m}": ref.get(m, float("nan")) for m in MEASURES})
+    return pd.concat([table, pd.DataFrame(study)], axis=1)
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    """The README's table: our mean +- sd beside the study's value, per measure."""
+    head = "| scenario | case | seeds |" + "".join(
+        f" {m.replace('_s', '').replace('_', ' ')} [s] (study) |" for m in MEASURES
+    )
+    lines = [head, "|" + "---|" * (3 + len(MEASURES))]
+    for _, r in table.iterrows():
+        cells = "".join(f" {_cell(r[m], r[m + '_sd'], r['study_' + m])} |" for m in MEASURES)
+        lines.append(f"| {r['scenario']} | {r['case']} | {r['seeds']} |{cells}")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(mean: float, sd: float, study: float) -> str:
+    text = f"{mean:.2f}" + ("" if pd.isna(sd) else f" ± {sd:.2f}")
+    return text + ("" if pd.isna(study) else f" ({study:.2f})")
+
+
+def mean_speed_cells(out: Path, scenario: str, case: str) -> pd.DataFrame:
+    """Speed cells over all runs of a case: distance / time summed over the runs (Edie)."""
+    frames = [
+        read_table(f / "speed_cells.csv")
+        for f in sorted((out / scenario / case).glob("seed-*"))
+        if (f / "summary.json").is_file()
+    ]
+    cells = pd.concat(frames)
+    cells["distance_m"] = cells["speed_kmh"].fillna(0.0) / 3.6 * cells["sampled_s"]
+    agg = cells.groupby(["time_from_s", "x_from_m"], as_index=False)[
+        ["distance_m", "sampled_s"]
+    ].sum()
+    agg["speed_kmh"] = 3.6 * agg["distance_m"] / agg["sampled_s"].where(agg["sampled_s"] > 0)
+    return agg
+
+
+def write_report(out: Path) -> pd.DataFrame:
+    """summary.csv, summary.md and speed_contours.png under out, from saved runs."""
+    from comc_sumo.plots import plot_speed_contours
+
+    runs = read_summaries(out)
+    table = study_table(runs)
+    table.to_csv(out / "summary.csv", index=False)
+    (out / "summary.md").write_text(markdown_table(table), encoding="utf-8")
+    panels = {
+        (sc, case): mean_speed_cells(out, sc, case)
+        for sc, case in table[["scenario", "case"]].itertuples(index=False)
+    }
+    plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
+    return table
+
+
+def time_space_figure(run_folder: Path, cycle_id: int, out: Path) -> Path:
+    """The time-space diagram of cycle ``cycle_id`` of a CoMC run folder."""
+    from comc_sumo.plots import plot_time_space
+
+    trace = read_table(run_folder / "trace.csv")
+    cycles = read_table(run_folder / "cycles.csv")
+    if cycle_id not in set(trace["cycle"]):
+        traced = sorted(set(trace["cycle"]))
+        raise UsageError(f"cycle {cycle_id} was not traced in {run_folder}; traced: {traced}")
+    row = cycles[cycles["cycle"] == cycle_id].iloc[0]
+    summary = json.loads((run_folder / "summary.json").read_text(encoding="utf-8"))
+    d, wp = summary["d_m"], summary["wp_to_mp_m"]
+    marks = {
+        f"SC (MP - d = {d:.0f} m)": site.MP_X - d,
+        f"d* = {row['d_star_m']:.0f} m": site.MP_X - row["d_star_m"],
+        f"WP (ramp, MP - {wp:.0f} m)": site.MP_X - wp,
+        "MP": site.MP_X,
+        "EM": site.EM_X,
+    }
+    title = (
+        f"{summary['scenario']} CoMC, seed {summary['seed']}, cycle {cycle_id}: n = "
+        f"{int(row['n_released'])}, v_C = {summary['v_c_kmh']:.1f} km/h, gap at MP "
+        f"{row['gap_actual_s']:.2f} s (needed {row['gap_needed_s']:.2f} s)"
+    )
+    return plot_time_space(trace[trace["cycle"] == cycle_id], row, marks, title, out)
+
+
+def build_parser() -> OneLineParser:
+    p = OneLineParser(prog=PROG, description="Rebuild tables and figures from saved results.")
+    p.add_argument("--out", type=Path, default=Path("results"), help="results folder")
+    p.add_argument("--time-space", metavar="SCENARIO/CASE/seed-K", help="run to draw")
+    p.add_argument("--cycle", type=int, default=1, help="cycle of --time-space (default 1)")
+    p.add_argument("--max-ramp-flow", action="store_true", help="also redraw Fig. 3")
+    return p
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.time_space:
+        folder = args.out / args.time_space
+        if not folder.is_dir():
+            raise UsageError(f"no run folder {folder}: run it first or check --out")
+        name = args.time_space.replace("/", "_")
+        png = time_space_figure(
+            folder, args.cycle, args.out / f"time_space_{name}_cycle{args.cycle}.png"
+        )
+        print(f"wrote {png}")
+        return 0
+    table = write_report(args.out)
+    print(markdown_table(table))
+    print(f"wrote {args.out / 'summary.csv'}, summary.md and speed_contours.png")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run_main(PROG, _main, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

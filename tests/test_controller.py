@@ -1,0 +1,234 @@
+"""The CoMC controller on short runs of the real site: cycles, ban, hand-back, aborts."""
+
+import math
+
+import pytest
+
+from comc_sumo import site
+from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.run import RunSpec, main, prepare_run_files, run_one
+from comc_sumo.scenario import load_scenario
+from comc_sumo.session import LibsumoSimulator, SumoSession
+
+
+class RecordingSimulator:
+    """The real adapter, with every steering command remembered per vehicle and lane."""
+
+    def __init__(self, inner: LibsumoSimulator) -> None:
+        self.inner = inner
+        self.speed = {}  # veh -> last commanded speed (-1: handed back)
+        self.speed_factor = {}
+        self.accel = {}
+        self.lc_mode = {}
+        self.lc_params = {}
+        self.permissions = {}
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    @property
+    def time_s(self):
+        return self.inner.time_s
+
+    def command_speed(self, veh, v):
+        self.speed[veh] = v
+        self.inner.command_speed(veh, v)
+
+    def release_speed(self, veh):
+        self.speed[veh] = -1
+        self.inner.release_speed(veh)
+
+    def set_speed_factor(self, veh, f):
+        self.speed_factor[veh] = f
+        self.inner.set_speed_factor(veh, f)
+
+    def set_accel(self, veh, a):
+        self.accel[veh] = a
+        self.inner.set_accel(veh, a)
+
+    def set_lane_change_mode(self, veh, mode):
+        self.lc_mode[veh] = mode
+        self.inner.set_lane_change_mode(veh, mode)
+
+    def set_lc_parameter(self, veh, name, value):
+        self.lc_params[(veh, name)] = value
+        self.inner.set_lc_parameter(veh, name, value)
+
+    def set_change_permissions(self, lane, classes, direction):
+        self.permissions[(lane, direction)] = tuple(classes)
+        self.inner.set_change_permissions(lane, classes, direction)
+
+
+def drive(tmp_path, until_s, *, scenario="1C", hook=None):
+    """Run the controller on a scenario's demand up to until_s; hook(t, controller, lib)."""
+    s = load_scenario(scenario)
+    spec = RunSpec(scenario=s, case="comc", seed=1, duration_s=until_s)
+    cfg, _ = prepare_run_files(spec, tmp_path)
+    with SumoSession(cfg, console_log=tmp_path / "sumo.log") as session:
+        sim = RecordingSimulator(LibsumoSimulator(session))
+        ctl = CoMCController(sim, s.plan(), s.params, ControllerConfig(demand_end_s=until_s))
+        states = []
+        while session.time_s < until_s:
+            session.step()
+            ctl.step()
+            if hook is not None:
+                states.append(hook(session.time_s, ctl, session.lib))
+        ctl.close()
+        final_perms = {
+            s.lane_id(s.inner_lane): session.lib.lane.getChangePermissions(
+                s.lane_id(s.inner_lane), -1
+            )
+            for s in site.SECTIONS
+        }
+    return ctl, sim, states, final_perms
+
+
+def assert_nothing_left_behind(sim, final_perms, gone=()):
+    for veh, v in sim.speed.items():
+        assert v == -1 or veh in gone, f"{veh} still has a commanded speed"
+    assert all(f == 1.0 for f in sim.speed_factor.values())
+    for (veh, name), value in sim.lc_params.items():
+        assert value == 1.0, (veh, name)
+    static = {s.lane_id(s.inner_lane) for s in site.static_ban_sections()}
+    for lane, classes in final_perms.items():
+        if lane in static:
+            assert set(classes) == set(site.BANNED_CHANGE_CLASSES), lane
+        else:
+            assert "passenger" in classes, lane
+
+
+@pytest.fixture(scope="module")
+def one_cycle(tmp_path_factory):
+    """1C up to 230 s: the first cycle (request near 145 s) runs end to end."""
+    plan = load_scenario("1C").plan()
+    sc_x = site.MP_X - plan.d_m
+    covered = {s.lane_id(s.inner_lane) for s in site.sections_overlapping(sc_x, site.EM_X)}
+
+    def banned_now(t, ctl, lib):
+        if ctl.cycle is None:
+            return None
+        return {
+            s.lane_id(s.inner_lane): "passenger"
+            not in lib.lane.getChangePermissions(s.lane_id(s.inner_lane), -1)
+            for s in site.SECTIONS
+        }
+
+    ctl, sim, states, final = drive(tmp_path_factory.mktemp("c1"), 230.0, hook=banned_now)
+    return ctl, sim, [s for s in states if s is not None], final, covered
+
+
+def test_a_cycle_completes_end_to_end(one_cycle):
+    ctl, _, _, _, _ = one_cycle
+    table = ctl.cycle_table()
+    first = table.iloc[0]
+    assert first["outcome"] == "completed"
+    assert first["n_released"] == ctl.n == 11
+    assert first["merged_in_gap"] == first["n_released"]
+    assert first["p_f_m"] >= ctl.d
+    assert first["t_request_s"] < first["t_brake_s"] <= first["t_pass_d_star_s"]
+    assert first["t_release_s"] < first["t_f_mp_s"] <= first["t_end_s"]
+    # F reaches MP d / v_C after the request, as (17) implies
+    assert first["t_f_mp_s"] == pytest.approx(first["t_request_s"] + ctl.d / ctl.v_c, abs=0.5)
+    # the gap predicted at release is the gap that was there
+    assert first["gap_actual_s"] == pytest.approx(first["gap_pred_release_s"], abs=0.1)
+    assert first["gap_actual_s"] >= first["gap_needed_s"]
+    members = ctl.member_table()
+    assert (members["x_merge_m"] >= site.MP_X).all()
+    assert (members["x_merge_m"] < site.MERGE_END_X).all()
+    assert (abs(members["t_merge_s"] - members["t_due_mp_s"]) < 0.5).all()
+    assert members[["gap_leader_s", "gap_follower_s"]].min().min() >= 0.5
+
+
+def test_ban_covers_sc_to_em_only_while_the_cycle_runs(one_cycle):
+    _, _, states, final, covered = one_cycle
+    assert states, "no step with an active cycle"
+    static = {s.lane_id(s.inner_lane) for s in site.static_ban_sections()}
+    for banned in states:
+        assert {lane for lane, b in banned.items() if b} == covered | static
+    assert covered - static  # the dynamic ban reaches beyond the static one
+    assert not any("passenger" not in final[lane] for lane in covered - static)
+
+
+def test_every_controlled_vehicle_is_handed_back(one_cycle):
+    ctl, sim, _, final, _ = one_cycle
+    assert ctl.cycle is None
+    assert_nothing_left_behind(sim, final)
+    f = ctl.cycles[0].facilitating
+    assert sim.lc_mode[f] == ctl.cycles[0].lc_mode_before
+
+
+def test_an_aborted_cycle_leaves_nothing_behind(tmp_path):
+    """Remove F half-way through the first cycle, after the platoon was released."""
+
+    def kill_f(t, ctl, lib):
+        c = ctl.cycle
+        if c is not None and c.state in ("RELEASED", "MERGING") and c.cycle_id == 1:
+            lib.vehicle.unsubscribe(c.facilitating)  # as SUMO does for a vehicle that leaves
+            lib.vehicle.remove(c.facilitating)
+        return None
+
+    ctl, sim, _, final = drive(tmp_path, 330.0, hook=kill_f)
+    first = ctl.cycles[0]
+    assert first.outcome == "aborted" and "facilitating vehicle lost" in first.reason
+    assert first.members  # it had released vehicles, which were handed back
+    assert_nothing_left_behind(sim, final, gone={first.facilitating})
+    assert all(m.failed or m.merged for m in first.members)
+    assert ctl.cycles[-1].cycle_id > 1  # and the controller carried on with the next cycle
+
+
+def test_run_writes_cycle_log_and_summary_keys(tmp_path):
+    spec = RunSpec(load_scenario("1A"), "comc", seed=2, duration_s=400.0)
+    summary = run_one(spec, tmp_path)
+    for key in (
+        "cycles_completed",
+        "cycles_aborted",
+        "platoon_vehicles",
+        "merged_in_gap",
+        "merge_success_rate",
+        "min_merge_time_gap_s",
+        "v_c_kmh",
+        "d_m",
+        "n",
+    ):
+        assert key in summary
+    assert summary["cycles_completed"] >= 2 and summary["merge_success_rate"] == 1.0
+    assert summary["collisions"] == 0 and summary["teleports"] == 0
+    assert summary["unfinished"] == 0 and summary["not_inserted"] == 0
+    for name in ("cycles.csv", "members.csv", "trace.csv"):
+        assert (spec.folder(tmp_path) / name).is_file()
+
+
+def test_infeasible_demand_is_refused_for_comc(tmp_path, capsys):
+    f = tmp_path / "heavy.toml"
+    f.write_text("[demand]\nq_m_vph_per_lane = 2200\nq_r_vph = 900\n")
+    assert main(["--scenario", str(f), "--case", "comc", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no feasible CoMC plan" in err[0] and "558 veh/h" in err[0]
+    assert not (tmp_path / "o" / "heavy").exists()
+    # the base case of the same demand runs
+    assert (
+        main(
+            [
+                "--scenario",
+                str(f),
+                "--case",
+                "base",
+                "--seeds",
+                "1",
+                "--duration",
+                "60",
+                "--out",
+                str(tmp_path / "o"),
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
+
+
+def test_trace_has_the_roles_of_a_time_space_diagram(one_cycle):
+    ctl, _, _, _, _ = one_cycle
+    trace = ctl.trace_table()
+    assert {"facilitating", "leader", "follower", "platoon"} <= set(trace["role"])
+    assert not math.isnan(trace["x_m"].max())
