@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from comc_sumo import site
+from comc_sumo import measure, site
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
 
@@ -120,6 +120,53 @@ def mean_speed_cells(out: Path, scenario: str, case: str) -> pd.DataFrame:
     return agg
 
 
+def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
+    """Where a CoMC platoon vehicle's delay comes from, mean over members of all seeds (s).
+
+    Each part is the time spent minus the ideal time over the same stretch at the design
+    speeds (60 km/h on the ramp, 120 km/h on the mainline), so the parts add up to the delay:
+    approach (entry to joining the queue), wait for n (joining to the request), wait for F
+    (request to the member's own launch), run-up (launch to merging, from rest), after the
+    merge (merge to the exit point).
+    """
+    v_ramp, v_main = site.RAMP_KMH / 3.6, site.MAINLINE_KMH / 3.6
+    x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
+    rows = []
+    for folder in sorted((out / scenario / "comc").glob("seed-*")):
+        if not (folder / "summary.json").is_file():
+            continue
+        members = read_table(folder / "members.csv")
+        vehicles = read_table(folder / "vehicles.csv").set_index("id")
+        m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
+        ideal_merge_x = m["x_merge_m"].clip(upper=site.MP_X)
+        beyond = m["x_merge_m"] - ideal_merge_x
+        parts = pd.DataFrame(
+            {
+                "approach_s": m["t_registered_s"]
+                - m["entry_s"]
+                - (m["x_start_m"] - x_entry) / v_ramp,
+                "wait_for_n_s": m["t_request_s"] - m["t_registered_s"],
+                "wait_for_f_s": m["t_launch_s"] - m["t_request_s"],
+                "run_up_s": m["t_merge_s"]
+                - m["t_launch_s"]
+                - (ideal_merge_x - m["x_start_m"]) / v_ramp
+                - beyond / v_main,
+                "after_merge_s": m["exit_s"]
+                - m["t_merge_s"]
+                - (measure.EXIT_X - m["x_merge_m"]) / v_main,
+                "delay_s": m["delay_s"],
+            }
+        )
+        rows.append(parts)
+    if not rows:
+        raise ComcError(f"no CoMC runs of {scenario} under {out}")
+    parts = pd.concat(rows)
+    mean = parts.mean()
+    mean["members"] = len(parts)
+    mean["scenario"] = scenario
+    return mean.to_frame().T
+
+
 def write_report(out: Path) -> pd.DataFrame:
     """summary.csv, summary.md and speed_contours.png under out, from saved runs."""
     from comc_sumo.plots import plot_speed_contours
@@ -128,6 +175,10 @@ def write_report(out: Path) -> pd.DataFrame:
     table = study_table(runs)
     table.to_csv(out / "summary.csv", index=False)
     (out / "summary.md").write_text(markdown_table(table), encoding="utf-8")
+    comc = sorted(set(runs.loc[runs["case"] == "comc", "scenario"]))
+    if comc:
+        breakdown = pd.concat([ramp_delay_breakdown(out, sc) for sc in comc])
+        breakdown.to_csv(out / "ramp_delay_breakdown.csv", index=False)
     panels = {
         (sc, case): mean_speed_cells(out, sc, case)
         for sc, case in table[["scenario", "case"]].itertuples(index=False)

@@ -16,6 +16,7 @@ import os
 import shutil
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -203,7 +204,15 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             shutil.rmtree(final)
         os.replace(tmp, final)
         return summary
-    except BaseException:
+    except Exception:
+        # keep what the failed run wrote (SUMO's log above all) and say why it failed
+        failed = _failed_folder(final)
+        shutil.rmtree(failed, ignore_errors=True)
+        if tmp.exists():
+            (tmp / "error.txt").write_text(traceback.format_exc(), encoding="utf-8")
+            os.replace(tmp, failed)
+        raise
+    except BaseException:  # interrupted: leave nothing that looks like a result
         shutil.rmtree(tmp, ignore_errors=True)
         raise
 
@@ -230,9 +239,25 @@ def read_summary(folder: Path) -> dict | None:
     return data if isinstance(data, dict) and "all_delay_s" in data else None
 
 
-def _run_task(args: tuple[RunSpec, Path, bool]) -> dict:
-    spec, out_root, keep = args
+def _run_task(spec: RunSpec, out_root: Path, keep: bool) -> dict:
     return run_one(spec, out_root, keep_sumo_output=keep)
+
+
+@dataclass(frozen=True)
+class RunFailure:
+    """A run that raised: which one, why, and where its logs were kept."""
+
+    scenario: str
+    case: str
+    seed: int
+    error: str
+    folder: Path
+
+
+@dataclass
+class BatchResult:
+    summaries: list[dict]  # complete runs (skipped or new), in the order of the specs
+    failed: list[RunFailure]
 
 
 def run_batch(
@@ -242,9 +267,16 @@ def run_batch(
     workers: int = 1,
     force: bool = False,
     keep_sumo_output: bool = False,
+    executor=None,
     log=print,
-) -> list[dict]:
-    """Run every spec (skipping complete ones unless ``force``), one SUMO per process."""
+) -> BatchResult:
+    """Run every spec, one SUMO per process; skip complete runs unless ``force``.
+
+    ``executor``: anything with ``submit(fn, *args)`` returning a future (a
+    ``concurrent.futures`` pool, a ``dask.distributed.Client``); by default a local process
+    pool of ``workers`` (or this process when ``workers == 1``). A run that raises is
+    reported, its logs kept beside the results, and the others carry on.
+    """
     summaries: dict[int, dict] = {}
     todo = []
     for i, spec in enumerate(specs):
@@ -255,26 +287,85 @@ def run_batch(
             todo.append(i)
     if len(todo) < len(specs):
         log(f"{len(specs) - len(todo)} complete run(s) skipped (use --force to redo them)")
-    tasks = [(specs[i], out_root, keep_sumo_output) for i in todo]
-    if workers <= 1 or len(tasks) <= 1:
-        results = map(_run_task, tasks)
-        for i, summary in zip(todo, results, strict=True):
-            summaries[i] = summary
-            log(_progress(summary, len(summaries), len(specs)))
+    failed: list[RunFailure] = []
+    progress = _Progress(len(todo), log)
+
+    def settle(i: int, get) -> None:
+        spec = specs[i]
+        try:
+            summaries[i] = get()
+            progress.done(summaries[i])
+        except Exception as exc:  # a crashed run must not stop the batch
+            failure = RunFailure(
+                spec.scenario.name,
+                spec.case,
+                spec.seed,
+                f"{type(exc).__name__}: {exc}",
+                _failed_folder(spec.folder(out_root)),
+            )
+            failed.append(failure)
+            progress.failed(failure)
+
+    if executor is None and (workers <= 1 or len(todo) <= 1):
+        for i in todo:
+            settle(i, lambda i=i: _run_task(specs[i], out_root, keep_sumo_output))
     else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            for i, summary in zip(todo, pool.map(_run_task, tasks), strict=True):
-                summaries[i] = summary
-                log(_progress(summary, len(summaries), len(specs)))
-    return [summaries[i] for i in range(len(specs))]
+        own = executor is None
+        pool = executor or ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        try:
+            futures = {
+                pool.submit(_run_task, specs[i], out_root, keep_sumo_output): i for i in todo
+            }
+            for future in _as_completed(futures):
+                settle(futures[future], future.result)
+        finally:
+            if own:
+                pool.shutdown()
+    return BatchResult([summaries[i] for i in sorted(summaries)], failed)
 
 
-def _progress(s: dict, done: int, total: int) -> str:
-    return (
-        f"[{done}/{total}] {s['scenario']} {s['case']} seed {s['seed']}: all delay "
-        f"{s['all_delay_s']:.2f} s, collisions {s['collisions']}, teleports {s['teleports']}, "
-        f"wall {s['wall_s']:.1f} s"
-    )
+def _as_completed(futures):
+    """concurrent.futures or dask futures, in the order they finish."""
+    first = next(iter(futures), None)
+    if first is not None and type(first).__module__.startswith("distributed"):
+        from distributed import as_completed
+
+        return as_completed(list(futures))
+    from concurrent.futures import as_completed
+
+    return as_completed(futures)
+
+
+def _failed_folder(final: Path) -> Path:
+    """Where a failed run's logs are: <folder>.failed (run_one moved its work there)."""
+    return final.parent / f"{final.name}.failed"
+
+
+class _Progress:
+    """One line per finished run, with an ETA from the mean wall time so far."""
+
+    def __init__(self, total: int, log) -> None:
+        self.total, self.count, self.log, self.t0 = total, 0, log, time.perf_counter()
+
+    def _eta(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        left = elapsed / self.count * (self.total - self.count)
+        return f"elapsed {elapsed / 60:.1f} min, ETA {left / 60:.1f} min"
+
+    def done(self, s: dict) -> None:
+        self.count += 1
+        self.log(
+            f"[{self.count}/{self.total}] {s['scenario']} {s['case']} seed {s['seed']}: all "
+            f"delay {s['all_delay_s']:.2f} s, collisions {s['collisions']}, teleports "
+            f"{s['teleports']}, wall {s['wall_s']:.1f} s; {self._eta()}"
+        )
+
+    def failed(self, f: RunFailure) -> None:
+        self.count += 1
+        self.log(
+            f"[{self.count}/{self.total}] {f.scenario} {f.case} seed {f.seed} FAILED: "
+            f"{f.error} (logs in {f.folder}); {self._eta()}"
+        )
 
 
 def build_parser() -> OneLineParser:
@@ -341,13 +432,16 @@ def _main(argv: Sequence[str] | None) -> int:
         for k in _seeds(args, s)
     ]
     _check_writable(args.out)
-    summaries = run_batch(
+    batch = run_batch(
         specs,
         args.out,
         workers=args.workers,
         force=args.force,
         keep_sumo_output=args.keep_sumo_output,
     )
+    summaries = batch.summaries
+    if not summaries:
+        raise ComcError("every run failed; see the logs named above")
     table = study_table(pd.DataFrame(summaries))
     print(markdown_table(table), end="")
     flagged = [
@@ -357,6 +451,14 @@ def _main(argv: Sequence[str] | None) -> int:
     ]
     if flagged:
         print("collisions or teleports in CoMC runs: " + ", ".join(flagged))
+    if batch.failed:
+        print(
+            f"{len(batch.failed)} run(s) failed: "
+            + ", ".join(f"{f.scenario} {f.case} seed {f.seed}" for f in batch.failed)
+            + "; re-running the same command redoes only those",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

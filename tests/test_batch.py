@@ -1,0 +1,95 @@
+"""Batches: complete results, resume after a failure, corrupt results redone, faults isolated."""
+
+import json
+
+import pytest
+
+import comc_sumo.run as run_module
+from comc_sumo.run import RunSpec, main, read_summary, run_batch
+from comc_sumo.scenario import load_scenario
+
+DURATION = 120.0
+VOLATILE = {"wall_s"}
+
+
+def specs():
+    s = load_scenario("1A")
+    return [RunSpec(s, "base", seed, DURATION) for seed in (1, 2)]
+
+
+def stable(summaries):
+    return [{k: v for k, v in s.items() if k not in VOLATILE} for s in summaries]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("clean")
+    return out, run_batch(specs(), out, workers=1, log=lambda _: None)
+
+
+def test_two_run_batch_writes_complete_results(uninterrupted):
+    out, batch = uninterrupted
+    assert not batch.failed and len(batch.summaries) == 2
+    for spec in specs():
+        folder = spec.folder(out)
+        for name in ("summary.json", "vehicles.csv", "speed_cells.csv", "run.sumocfg"):
+            assert (folder / name).is_file(), name
+        assert read_summary(folder)["seed"] == spec.seed
+    assert not list(out.glob("**/.seed-*"))  # no temporary folders left
+
+
+def test_failed_run_is_isolated_and_resume_gives_the_same_summary(
+    uninterrupted, tmp_path, monkeypatch
+):
+    _, clean = uninterrupted
+    real = run_module.simulate
+
+    def crash_on_seed_2(spec, cfg):
+        if spec.seed == 2:
+            raise RuntimeError("controller exploded")
+        return real(spec, cfg)
+
+    monkeypatch.setattr(run_module, "simulate", crash_on_seed_2)
+    first = run_batch(specs(), tmp_path, workers=1, log=lambda _: None)
+    assert [s["seed"] for s in first.summaries] == [1]
+    (failure,) = first.failed
+    assert failure.seed == 2 and "controller exploded" in failure.error
+    assert (failure.folder / "error.txt").is_file() and (failure.folder / "run.sumocfg").is_file()
+    assert not specs()[1].folder(tmp_path).exists()  # nothing that looks complete
+
+    monkeypatch.setattr(run_module, "simulate", real)
+    lines = []
+    resumed = run_batch(specs(), tmp_path, workers=1, log=lines.append)
+    assert "1 complete run(s) skipped" in lines[0] and len(lines) == 2  # only seed 2 re-ran
+    assert not resumed.failed
+    assert stable(resumed.summaries) == stable(clean.summaries)
+
+
+def test_corrupt_summary_is_detected_and_redone(uninterrupted, tmp_path):
+    first = run_batch(specs()[:1], tmp_path, workers=1, log=lambda _: None)
+    folder = specs()[0].folder(tmp_path)
+    (folder / "summary.json").write_text('{"scenario": "1A", "trunc')
+    assert read_summary(folder) is None
+    again = run_batch(specs()[:1], tmp_path, workers=1, log=lambda _: None)
+    assert stable(again.summaries) == stable(first.summaries)
+    assert json.loads((folder / "summary.json").read_text())["seed"] == 1
+
+
+def test_parallel_equals_serial(uninterrupted, tmp_path):
+    _, clean = uninterrupted
+    par = run_batch(specs(), tmp_path, workers=2, log=lambda _: None)
+    assert stable(par.summaries) == stable(clean.summaries)
+    for spec in specs():
+        serial_csv = spec.folder(uninterrupted[0]) / "vehicles.csv"
+        assert (spec.folder(tmp_path) / "vehicles.csv").read_bytes() == serial_csv.read_bytes()
+
+
+def test_cli_exits_non_zero_and_names_the_failed_run(tmp_path, capsys, monkeypatch):
+    def crash(spec, cfg):
+        raise RuntimeError("SUMO said no")
+
+    monkeypatch.setattr(run_module, "simulate", crash)
+    argv = ["--scenario", "1A", "--case", "base", "--seed-list", "4", "--duration", "60"]
+    assert main([*argv, "--out", str(tmp_path), "--workers", "1"]) == 2  # every run failed
+    err = capsys.readouterr().err
+    assert "every run failed" in err
