@@ -158,3 +158,40 @@ def plot_speed_contours(
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def plot_delay_changes(table: pd.DataFrame, path: Path) -> Path:
+    """The study's Fig. 5: change of mean delay, CoMC vs base, per path and scenario, with the
+    study's change beside ours. ``table`` is report.study_table's output."""
+    comc = table[table["case"] == "comc"].set_index("scenario")
+    base = table[table["case"] == "base"].set_index("scenario")
+    scenarios = [s for s in comc.index if s in base.index]
+    paths = [("mainline", "tab:blue"), ("ramp", "tab:orange"), ("all", "tab:green")]
+    fig, ax = plt.subplots(figsize=(8.0, 4.4), dpi=120)
+    width = 0.13
+    for k, (p, color) in enumerate(paths):
+        m = f"{p}_delay_s"
+        ours = [comc.loc[s, m] - base.loc[s, m] for s in scenarios]
+        study = [comc.loc[s, f"study_{m}"] - base.loc[s, f"study_{m}"] for s in scenarios]
+        xs = [i + (2 * k - 2.5) * width for i in range(len(scenarios))]
+        ax.bar(xs, ours, width, color=color, label=f"{p} (SUMO, ours)")
+        ax.bar(
+            [x + width for x in xs],
+            study,
+            width,
+            color=color,
+            alpha=0.35,
+            hatch="//",
+            label=f"{p} (study, VISSIM)",
+        )
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(range(len(scenarios)), scenarios)
+    ax.set_ylabel("mean delay, CoMC minus base [s]")
+    ax.set_title("Change of delay with CoMC, per path (below 0: CoMC better)", fontsize=10)
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,8 +1,10 @@
 """Tables and figures from saved results, without simulating: ``python -m comc_sumo.report``.
 
-* default: ``<out>/summary.csv`` (mean and spread over seeds per scenario and case, the change
-  CoMC vs base, the study's figures beside them), ``<out>/summary.md`` (the same as a
-  markdown table) and ``<out>/speed_contours.png``;
+* default: ``<out>/<scenario>/summary.csv`` (one row per run), ``<out>/summary.csv`` (mean and
+  spread over seeds per scenario and case, the change CoMC vs base, the study's figures
+  beside them), ``<out>/summary.md`` (the same as a markdown table),
+  ``<out>/ramp_delay_breakdown.csv``, ``<out>/speed_contours.png`` and
+  ``<out>/delay_changes.png``;
 * ``--time-space SCENARIO/CASE/seed-K [--cycle N]``: the time-space diagram of a cycle.
 """
 
@@ -169,9 +171,12 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
 
 def write_report(out: Path) -> pd.DataFrame:
     """summary.csv, summary.md and speed_contours.png under out, from saved runs."""
-    from comc_sumo.plots import plot_speed_contours
+    from comc_sumo.plots import plot_delay_changes, plot_speed_contours
 
     runs = read_summaries(out)
+    for scenario, rows in runs.groupby("scenario"):
+        keep = [c for c in rows.columns if c not in ("scenario_toml", "vehicle")]
+        rows[keep].sort_values(["case", "seed"]).to_csv(out / scenario / "summary.csv", index=False)
     table = study_table(runs)
     table.to_csv(out / "summary.csv", index=False)
     (out / "summary.md").write_text(markdown_table(table), encoding="utf-8")
@@ -184,6 +189,8 @@ def write_report(out: Path) -> pd.DataFrame:
         for sc, case in table[["scenario", "case"]].itertuples(index=False)
     }
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
+    if {"base", "comc"} <= set(table["case"]):
+        plot_delay_changes(table, out / "delay_changes.png")
     return table
 
 

@@ -32,7 +32,7 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
 from comc_sumo.plan import NoPlan, Plan
-from comc_sumo.report import markdown_table, study_table
+from comc_sumo.report import markdown_table, study_table, write_report
 from comc_sumo.scenario import Scenario, load_scenarios
 from comc_sumo.session import LibsumoSimulator, SumoConfig, SumoSession, sumo_version
 
@@ -444,6 +444,8 @@ def _main(argv: Sequence[str] | None) -> int:
         raise ComcError("every run failed; see the logs named above")
     table = study_table(pd.DataFrame(summaries))
     print(markdown_table(table), end="")
+    write_report(args.out)  # tables and figures over every complete run under --out
+    print(f"wrote {args.out / 'summary.csv'}, {args.out / 'summary.md'} and figures")
     flagged = [
         f"{s['scenario']} {s['case']} seed {s['seed']}"
         for s in summaries

@@ -93,3 +93,31 @@ def test_cli_exits_non_zero_and_names_the_failed_run(tmp_path, capsys, monkeypat
     assert main([*argv, "--out", str(tmp_path), "--workers", "1"]) == 2  # every run failed
     err = capsys.readouterr().err
     assert "every run failed" in err
+
+
+def test_report_rebuilds_identical_tables(uninterrupted, tmp_path):
+    from comc_sumo.report import main as report_main
+    from comc_sumo.report import write_report
+
+    out, _ = uninterrupted
+    write_report(out)
+    first = (out / "summary.csv").read_bytes(), (out / "1A" / "summary.csv").read_bytes()
+    assert report_main(["--out", str(out)]) == 0
+    assert ((out / "summary.csv").read_bytes(), (out / "1A" / "summary.csv").read_bytes()) == first
+    assert (out / "speed_contours.png").stat().st_size > 10_000
+
+
+def test_report_names_a_corrupt_results_file(uninterrupted, tmp_path, capsys):
+    import shutil
+
+    from comc_sumo.report import main as report_main
+
+    out, _ = uninterrupted
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    bad = specs()[0].folder(copy) / "summary.json"
+    bad.write_text("{not json")
+    assert report_main(["--out", str(copy)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(bad) in err and "--force" in err and len(err.splitlines()) == 1
+    assert report_main(["--out", str(tmp_path / "empty")]) == 2
