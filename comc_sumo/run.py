@@ -324,6 +324,35 @@ def run_batch(
     return BatchResult([summaries[i] for i in sorted(summaries)], failed)
 
 
+class DaskExecutor:
+    """A dask.distributed cluster as a batch executor: each run is one task, and the workers
+    write the run folders themselves (so ``--out`` must be a folder they all see).
+
+    Start the workers with one thread each (``dask worker tcp://HOST:PORT --nthreads 1``):
+    libsumo runs one simulation per process.
+    """
+
+    connect_timeout_s = 10.0
+
+    def __init__(self, scheduler: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise UsageError(
+                "--scheduler needs dask.distributed: pip install -e '.[dask]'"
+            ) from None
+        try:
+            self.client = Client(scheduler, timeout=f"{self.connect_timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+
+    def submit(self, fn, *args):
+        return self.client.submit(fn, *args, pure=False)  # a run is not a cacheable value
+
+    def shutdown(self) -> None:
+        self.client.close()
+
+
 def _as_completed(futures):
     """concurrent.futures or dask futures, in the order they finish."""
     first = next(iter(futures), None)
@@ -383,6 +412,11 @@ def build_parser() -> OneLineParser:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs")
     p.add_argument("--force", action="store_true", help="redo complete runs")
     p.add_argument("--keep-sumo-output", action="store_true", help="keep SUMO's raw XML outputs")
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run on an existing Dask cluster instead of local processes",
+    )
     return p
 
 
@@ -432,13 +466,19 @@ def _main(argv: Sequence[str] | None) -> int:
         for k in _seeds(args, s)
     ]
     _check_writable(args.out)
-    batch = run_batch(
-        specs,
-        args.out,
-        workers=args.workers,
-        force=args.force,
-        keep_sumo_output=args.keep_sumo_output,
-    )
+    executor = DaskExecutor(args.scheduler) if args.scheduler else None
+    try:
+        batch = run_batch(
+            specs,
+            args.out,
+            workers=args.workers,
+            force=args.force,
+            keep_sumo_output=args.keep_sumo_output,
+            executor=executor,
+        )
+    finally:
+        if executor is not None:
+            executor.shutdown()
     summaries = batch.summaries
     if not summaries:
         raise ComcError("every run failed; see the logs named above")

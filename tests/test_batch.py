@@ -121,3 +121,29 @@ def test_report_names_a_corrupt_results_file(uninterrupted, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert str(bad) in err and "--force" in err and len(err.splitlines()) == 1
     assert report_main(["--out", str(tmp_path / "empty")]) == 2
+
+
+def test_dask_path_gives_the_same_summary(uninterrupted, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from comc_sumo.run import DaskExecutor
+
+    _, clean = uninterrupted
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        executor = DaskExecutor(cluster.scheduler_address)
+        try:
+            batch = run_batch(specs(), tmp_path, executor=executor, log=lambda _: None)
+        finally:
+            executor.shutdown()
+    assert not batch.failed
+    assert stable(batch.summaries) == stable(clean.summaries)
+
+
+def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr(run_module.DaskExecutor, "connect_timeout_s", 1.0)
+    argv = ["--scenario", "1A", "--case", "base", "--seeds", "1", "--duration", "60"]
+    assert main([*argv, "--out", str(tmp_path), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Dask scheduler" in err[0]
