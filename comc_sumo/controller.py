@@ -215,6 +215,12 @@ class CoMCController:
         self._halt_since: dict[str, float] = {}
         self._registered: dict[str, float] = {}  # vehicle -> when it joined the queue
         self._released: set[str] = set()  # released once: never queued again
+        # Every held ramp vehicle has its own place in the queue: slot 0 is the WP, slot j
+        # is j vehicle lengths plus CC0 behind it. SUMO stops put each exactly there, so the
+        # queue stands at the standstill gap CC0 (W99 on its own compacts a queue down to a
+        # few cm, right at SUMO's collision threshold for W99, and creeps for minutes).
+        self._slots: list[str] = []
+        self._slot_m = params.length_m + params.cc0_m
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
 
     # -- the per-step entry point --------------------------------------------------------
@@ -225,7 +231,8 @@ class CoMCController:
                 if self.flushed:
                     self.flushed += 1  # the controller has stood down; drive on
                 else:
-                    self.sim.stop_at(veh, site.RAMP_EDGE, self.cfg.wp_pos_m)
+                    self._slots.append(veh)
+                    self.sim.stop_at(veh, site.RAMP_EDGE, self._slot_pos(len(self._slots) - 1))
         if t + 1e-9 >= self._next_queue_check:
             # registration runs during cycles too, so a queue that moves up after a release
             # is still counted and the next request can follow the previous cycle at once
@@ -286,11 +293,31 @@ class CoMCController:
         if not appointed and t >= self.cfg.demand_end_s and not self._candidates():
             self._flush(queue)
 
+    def _slot_pos(self, j: int) -> float:
+        return max(self.cfg.wp_pos_m - j * self._slot_m, 1.0)
+
+    def _move_up(self, released: set[str]) -> None:
+        """After a release, every vehicle still held moves up to its new slot."""
+        held = []
+        for veh in self._slots:
+            if veh in released:
+                continue
+            st = self.sim.state(veh)
+            if st is not None and st.edge == site.RAMP_EDGE:  # not teleported away
+                held.append((veh, st))
+        self._slots = [veh for veh, _ in held]
+        for j, (veh, st) in enumerate(held):
+            new = self._slot_pos(j)
+            if new > st.pos_m + 0.5:
+                self.sim.cancel_stop(veh)
+                self.sim.stop_at(veh, site.RAMP_EDGE, new)
+
     def _flush(self, queue: list[tuple[str, VehicleState]]) -> None:
         """After the demand: no mainline vehicle is left to facilitate, so the waiting ramp
         vehicles drive on by themselves, and later ones are no longer stopped."""
         for veh in self.sim.lane_vehicles(RAMP_LANE):
             self.sim.cancel_stop(veh)
+        self._slots.clear()
         self.flushed = max(1, len(queue))
 
     def _candidates(self) -> list[tuple[str, float]]:
@@ -318,7 +345,13 @@ class CoMCController:
         if f_state is None or f_state.speed_mps <= self.v_c:
             return False
         p_f, v_f = site.MP_X - x_f, f_state.speed_mps
-        t_f = t + self.d / self.v_c  # eq. (17) makes this independent of P_f
+        # eq. (17) brings F to MP d / v_C after the request, whatever P_f, as long as
+        # P_f <= d v_f / v_C; a vehicle further upstream cannot make it even without
+        # slowing, so it aims at its earliest arrival at v_C (brake as late as possible)
+        rate = self.cfg.speed_change_rate_mps2
+        late_brake_m = (v_f**2 - self.v_c**2) / (2 * rate)
+        earliest = t + (p_f - late_brake_m) / v_f + (v_f - self.v_c) / rate
+        t_f = max(t + self.d / self.v_c, earliest)
         lead = self.sim.leader(f, p_f + 50.0)
         t_l = -math.inf
         if lead is not None:
@@ -490,6 +523,7 @@ class CoMCController:
             self.sim.set_lc_parameter(veh, "lcAssertive", self.cfg.lc_assertive)
             self.sim.watch(veh)
             c.members.append(m)
+        self._move_up({m.veh for m in c.members})
         c.state = "RELEASED"
 
     def _steer_members(self, c: Cycle, t: float, t_f_pred: float, states) -> None:
@@ -524,7 +558,8 @@ class CoMCController:
         if lead is not None:
             m.new_leader, m.gap_leader_s = lead[0], lead[1] / speed
         # F can be n cooperative headways behind the first member: look along the outer lane
-        foll = self._outer_lane_follower(m.veh, x, (c.n_released + 2) * self.h_c * self.v_c)
+        reach_m = (c.n_released + 2) * self.h_c * self.v_c + 200.0
+        foll = self._outer_lane_follower(m.veh, x, reach_m)
         if foll is not None:
             m.new_follower, gap_m, f_speed = foll
             m.gap_follower_s = gap_m / max(f_speed, 0.1)

@@ -240,7 +240,11 @@ def read_summary(folder: Path) -> dict | None:
 
 
 def _run_task(spec: RunSpec, out_root: Path, keep: bool) -> dict:
-    return run_one(spec, out_root, keep_sumo_output=keep)
+    try:
+        return run_one(spec, out_root, keep_sumo_output=keep)
+    except Exception as exc:
+        # libsumo's exceptions do not pickle: pass the message back from a worker process
+        raise RuntimeError(f"{type(exc).__name__}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -285,6 +289,14 @@ def run_batch(
             summaries[i] = done
         else:
             todo.append(i)
+    other = sorted(
+        {s.get("package_version", "unknown") for s in summaries.values()} - {package_version()}
+    )
+    if other:
+        raise UsageError(
+            f"{out_root} holds runs made by comc_sumo {', '.join(other)} (this is "
+            f"{package_version()}); refusing to mix them: choose another --out or use --force"
+        )
     if len(todo) < len(specs):
         log(f"{len(specs) - len(todo)} complete run(s) skipped (use --force to redo them)")
     failed: list[RunFailure] = []
@@ -300,7 +312,7 @@ def run_batch(
                 spec.scenario.name,
                 spec.case,
                 spec.seed,
-                f"{type(exc).__name__}: {exc}",
+                str(exc) if type(exc) is RuntimeError else f"{type(exc).__name__}: {exc}",
                 _failed_folder(spec.folder(out_root)),
             )
             failed.append(failure)

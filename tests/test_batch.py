@@ -147,3 +147,21 @@ def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch
     assert main([*argv, "--out", str(tmp_path), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Dask scheduler" in err[0]
+
+
+def test_results_of_another_package_version_are_not_mixed(uninterrupted, tmp_path):
+    import shutil
+
+    from comc_sumo.cli import UsageError
+
+    out, _ = uninterrupted
+    copy = tmp_path / "old"
+    shutil.copytree(out, copy)
+    path = specs()[0].folder(copy) / "summary.json"
+    data = json.loads(path.read_text())
+    data["package_version"] = "0.0.1"
+    path.write_text(json.dumps(data))
+    with pytest.raises(UsageError, match=r"0\.0\.1"):
+        run_batch(specs(), copy, workers=1, log=lambda _: None)
+    redone = run_batch(specs()[:1], copy, workers=1, force=True, log=lambda _: None)
+    assert redone.summaries[0]["package_version"] != "0.0.1"
