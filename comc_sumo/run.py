@@ -191,6 +191,12 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
                 spec.scenario.source.read_text(encoding="utf-8") if spec.scenario.source else None
             ),
         }
+        # every vehicle accounted for, by our table and by SUMO's own counts alike
+        summary["conservation_ok"] = bool(
+            summary["sumo_loaded"] == summary["loaded"]
+            and summary["sumo_inserted"] == summary["loaded"] - summary["not_inserted"]
+            and summary["sumo_running"] == summary["unfinished"]
+        )
         if not keep_sumo_output:
             for name in (
                 measure.CROSSINGS_FILE,

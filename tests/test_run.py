@@ -64,6 +64,7 @@ def test_every_vehicle_is_accounted_for(base_1a):
     assert counts == {"measured": len(vehicles)}
     assert summary["n_mainline"] + summary["n_ramp"] == len(vehicles)
     assert summary["sumo_inserted"] == len(vehicles) and summary["sumo_running"] == 0
+    assert summary["conservation_ok"] is True
 
 
 def test_no_collision_no_teleport(base_1a):
