@@ -87,11 +87,7 @@ class ModelParams:
     # -- construction and checks -------------------------------------------------------
     def replace(self, **changes: Any) -> ModelParams:
         """A copy with some fields changed (validated like the original)."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            known = ", ".join(f.name for f in dataclasses.fields(self))
-            raise ParameterError(f"unknown model parameter(s) {sorted(unknown)}; known: {known}")
-        return dataclasses.replace(self, **changes)
+        return checked_replace(self, "model", changes)
 
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
@@ -140,6 +136,15 @@ class ModelParams:
         )
         if self.h_g_s is not None:
             _require(self.h_g_s > 0, "h_g_s", self.h_g_s, "must be > 0")
+
+
+def checked_replace(obj: Any, kind: str, changes: dict[str, Any]) -> Any:
+    """``dataclasses.replace`` that names unknown fields instead of raising a TypeError."""
+    names = [f.name for f in dataclasses.fields(obj)]
+    unknown = sorted(set(changes) - set(names))
+    if unknown:
+        raise ParameterError(f"unknown {kind} parameter(s) {unknown}; known: {', '.join(names)}")
+    return dataclasses.replace(obj, **changes)
 
 
 def _require(ok: bool, name: str, value: object, rule: str) -> None:

@@ -19,6 +19,7 @@ import pandas as pd
 from comc_sumo import measure, site
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
+from comc_sumo.scenario import MEASURES, load_scenario
 
 PROG = "python -m comc_sumo.report"
 
@@ -33,14 +34,6 @@ def read_table(path: Path) -> pd.DataFrame:
         raise ComcError(f"{path} is corrupt ({exc}); re-run that run with --force") from None
 
 
-MEASURES = (
-    "mainline_tt_s",
-    "ramp_tt_s",
-    "all_tt_s",
-    "mainline_delay_s",
-    "ramp_delay_s",
-    "all_delay_s",
-)
 SAFETY = ("collisions", "teleports", "unfinished", "not_inserted")
 
 
@@ -65,8 +58,6 @@ def read_summaries(out: Path) -> pd.DataFrame:
 
 def study_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Per scenario and case: mean and standard deviation over seeds, change vs base, study."""
-    from comc_sumo.scenario import load_scenario
-
     g = runs.groupby(["scenario", "case"])
     table = g[list(MEASURES)].mean()
     for m in MEASURES:

@@ -45,14 +45,16 @@ _TOP_KEYS = {
 }
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph"}
 _REFERENCE_PLAN_KEYS = {"v_c_kmh", "d_m", "n"}
-_REFERENCE_RESULT_KEYS = {
+# the study's measures (spec 4), in the order its tables give them
+MEASURES = (
     "mainline_tt_s",
     "ramp_tt_s",
     "all_tt_s",
     "mainline_delay_s",
     "ramp_delay_s",
     "all_delay_s",
-}
+)
+_REFERENCE_RESULT_KEYS = set(MEASURES)
 REFERENCE_CASES = ("base", "comc")
 
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from comc_sumo.errors import ParameterError
-from comc_sumo.params import is_number
+from comc_sumo.params import checked_replace, is_number
 
 CAV_TYPE_ID = "cav"
 
@@ -48,16 +48,13 @@ class VehicleType:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            minimum_ok = value >= 0 if f.name in ("cc2_m", "speed_dev", "min_gap_m") else value > 0
-            if not (is_number(value) and minimum_ok):
+            may_be_zero = f.name in ("cc2_m", "speed_dev", "min_gap_m")
+            if not (is_number(value) and (value >= 0 if may_be_zero else value > 0)):
                 raise ParameterError(f"vehicle.{f.name} = {value!r} is out of range")
 
     def replace(self, **changes: Any) -> VehicleType:
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            known = ", ".join(f.name for f in dataclasses.fields(self))
-            raise ParameterError(f"unknown vehicle parameter(s) {sorted(unknown)}; known: {known}")
-        return dataclasses.replace(self, **changes)
+        """A copy with some attributes changed (validated like the original)."""
+        return checked_replace(self, "vehicle", changes)
 
     def to_xml(self, type_id: str = CAV_TYPE_ID) -> str:
         return (
