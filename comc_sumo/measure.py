@@ -49,6 +49,7 @@ CELL_FROM_X = 500.0
 
 ENTRY, EXIT = "entry", "exit"
 CROSSINGS_FILE = "crossings.xml"
+HALTS_FILE = "halts.xml"
 EDGEDATA_FILE = "edgedata.xml"
 
 STATUSES = ("measured", "unfinished", "not_inserted", "incomplete")
@@ -76,6 +77,14 @@ def detectors_xml(duration_s: float) -> str:
         f'    <edgeData id="cells" period="{CELL_PERIOD_S:g}" begin="0" end="{duration_s:g}" '
         f'file="{EDGEDATA_FILE}"/>'
     )
+    # halts on the acceleration lane, the base case's failure mode: lane-area detectors
+    # over each of its sections count the vehicles that start halting there
+    for s in SECTION_BY_EDGE.values():
+        if s.is_merge_area:
+            rows.append(
+                f'    <laneAreaDetector id="halts_{s.edge_id}" lane="{s.lane_id(0)}" pos="0" '
+                f'length="{s.length_m:.2f}" period="1000000" file="{HALTS_FILE}"/>'
+            )
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n<additional>\n'
         + "\n".join(rows)
@@ -245,3 +254,13 @@ def read_collisions(path: Path) -> pd.DataFrame:
             el.clear()
     df = pd.DataFrame(rows, columns=["time", "collider", "victim", "type", "lane", "pos"])
     return df.drop_duplicates(subset=["collider", "victim"], keep="first").reset_index(drop=True)
+
+
+def read_accel_lane_halts(path: Path) -> int:
+    """Halts started on the acceleration lane over the run (SUMO's E2 ``startedHalts``)."""
+    total = 0.0
+    for _, el in ET.iterparse(path):
+        if el.tag == "interval":
+            total += float(el.get("startedHalts", 0.0))
+        el.clear()
+    return round(total)

@@ -3,8 +3,8 @@
 * default: ``<out>/<scenario>/summary.csv`` (one row per run), ``<out>/summary.csv`` (mean and
   spread over seeds per scenario and case, the change CoMC vs base, the study's figures
   beside them), ``<out>/summary.md`` (the same as a markdown table),
-  ``<out>/ramp_delay_breakdown.csv``, ``<out>/speed_contours.png`` and
-  ``<out>/delay_changes.png``;
+  ``<out>/ramp_delay_breakdown.csv``, ``<out>/speed_contours.png``,
+  ``<out>/delay_changes.png`` and the optimiser's ``<out>/max_ramp_flow.png`` (Fig. 3);
 * ``--time-space SCENARIO/CASE/seed-K [--cycle N]``: the time-space diagram of a cycle.
 """
 
@@ -34,7 +34,8 @@ def read_table(path: Path) -> pd.DataFrame:
         raise ComcError(f"{path} is corrupt ({exc}); re-run that run with --force") from None
 
 
-SAFETY = ("collisions", "teleports", "unfinished", "not_inserted")
+SAFETY = ("collisions", "teleports", "unfinished", "not_inserted")  # summed over seeds
+PER_RUN_MEANS = ("emergency_brakings", "accel_lane_halts", "mean_depart_delay_s")
 
 
 def run_folders(out: Path) -> list[Path]:
@@ -64,6 +65,14 @@ def study_table(runs: pd.DataFrame) -> pd.DataFrame:
         table[f"{m}_sd"] = g[m].std(ddof=1)
     for m in SAFETY:
         table[m] = g[m].sum()
+    for m in PER_RUN_MEANS:
+        if m in runs:
+            table[f"{m}_per_run"] = g[m].mean()
+    if "platoon_vehicles" in runs:
+        table["merge_success_rate"] = g["merged_in_gap"].sum() / g["platoon_vehicles"].sum()
+        table["min_merge_time_gap_s"] = g["min_merge_time_gap_s"].min()
+        table["cycles_per_run"] = g["cycles_completed"].mean() + g["cycles_partial"].mean()
+        table["expected_cycles_per_run"] = g["expected_cycles"].mean()
     table.insert(0, "seeds", g.size())
     table = table.reset_index()
     base = table[table["case"] == "base"].set_index("scenario")
@@ -89,6 +98,31 @@ def markdown_table(table: pd.DataFrame) -> str:
     for _, r in table.iterrows():
         cells = "".join(f" {_cell(r[m], r[m + '_sd'], r['study_' + m])} |" for m in MEASURES)
         lines.append(f"| {r['scenario']} | {r['case']} | {r['seeds']} |{cells}")
+    return "\n".join(lines) + "\n"
+
+
+def safety_markdown(table: pd.DataFrame) -> str:
+    """Safety and control figures per scenario and case, summed or averaged over seeds."""
+    cols = [
+        ("collisions", "collisions", "{:.0f}"),
+        ("teleports", "teleports", "{:.0f}"),
+        ("unfinished", "unfinished", "{:.0f}"),
+        ("not_inserted", "not inserted", "{:.0f}"),
+        ("emergency_brakings_per_run", "emergency brakings / run", "{:.1f}"),
+        ("accel_lane_halts_per_run", "halts on the acceleration lane / run", "{:.1f}"),
+        ("merge_success_rate", "merged in the gap", "{:.2%}"),
+        ("min_merge_time_gap_s", "min merge time gap [s]", "{:.2f}"),
+        ("cycles_per_run", "cycles / run", "{:.1f}"),
+        ("expected_cycles_per_run", "lambda T / n", "{:.1f}"),
+    ]
+    cols = [c for c in cols if c[0] in table]
+    lines = [
+        "| scenario | case |" + "".join(f" {label} |" for _, label, _ in cols),
+        "|" + "---|" * (2 + len(cols)),
+    ]
+    for _, r in table.iterrows():
+        cells = "".join(" - |" if pd.isna(r[c]) else f" {fmt.format(r[c])} |" for c, _, fmt in cols)
+        lines.append(f"| {r['scenario']} | {r['case']} |{cells}")
     return "\n".join(lines) + "\n"
 
 
@@ -154,10 +188,7 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
     if not rows:
         raise ComcError(f"no CoMC runs of {scenario} under {out}")
     parts = pd.concat(rows)
-    mean = parts.mean()
-    mean["members"] = len(parts)
-    mean["scenario"] = scenario
-    return mean.to_frame().T
+    return pd.DataFrame([{"scenario": scenario, "members": len(parts), **parts.mean().to_dict()}])
 
 
 def write_report(out: Path) -> pd.DataFrame:
@@ -170,7 +201,9 @@ def write_report(out: Path) -> pd.DataFrame:
         rows[keep].sort_values(["case", "seed"]).to_csv(out / scenario / "summary.csv", index=False)
     table = study_table(runs)
     table.to_csv(out / "summary.csv", index=False)
-    (out / "summary.md").write_text(markdown_table(table), encoding="utf-8")
+    (out / "summary.md").write_text(
+        markdown_table(table) + "\n" + safety_markdown(table), encoding="utf-8"
+    )
     comc = sorted(set(runs.loc[runs["case"] == "comc", "scenario"]))
     if comc:
         breakdown = pd.concat([ramp_delay_breakdown(out, sc) for sc in comc])
@@ -182,7 +215,18 @@ def write_report(out: Path) -> pd.DataFrame:
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
     if {"base", "comc"} <= set(table["case"]):
         plot_delay_changes(table, out / "delay_changes.png")
+    write_max_ramp_flow(out)
     return table
+
+
+def write_max_ramp_flow(out: Path) -> Path:
+    """The study's Fig. 3 (the optimiser's sweep; no simulation) beside the run figures."""
+    from comc_sumo.plan_cli import max_ramp_flow_sweep
+    from comc_sumo.plots import plot_max_ramp_flow
+
+    df = max_ramp_flow_sweep([0.2, 0.5, 0.8])
+    df.to_csv(out / "max_ramp_flow.csv", index=False)
+    return plot_max_ramp_flow(df, out / "max_ramp_flow.png")
 
 
 def time_space_figure(run_folder: Path, cycle_id: int, out: Path) -> Path:
@@ -217,7 +261,6 @@ def build_parser() -> OneLineParser:
     p.add_argument("--out", type=Path, default=Path("results"), help="results folder")
     p.add_argument("--time-space", metavar="SCENARIO/CASE/seed-K", help="run to draw")
     p.add_argument("--cycle", type=int, default=1, help="cycle of --time-space (default 1)")
-    p.add_argument("--max-ramp-flow", action="store_true", help="also redraw Fig. 3")
     return p
 
 

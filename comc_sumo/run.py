@@ -180,6 +180,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             "end_s": result.end_s,
             **measure.travel_time_summary(vehicles),
             "collisions": len(collisions),
+            "accel_lane_halts": measure.read_accel_lane_halts(tmp / measure.HALTS_FILE),
             **measure.read_statistics(tmp / "statistics.xml"),
             **_controller_outputs(result.controller, spec, tmp),
             "wall_s": round(result.wall_s, 3),
@@ -201,6 +202,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             for name in (
                 measure.CROSSINGS_FILE,
                 measure.EDGEDATA_FILE,
+                measure.HALTS_FILE,
                 "tripinfo.xml",
                 "collisions.xml",
             ):

@@ -232,3 +232,18 @@ def test_trace_has_the_roles_of_a_time_space_diagram(one_cycle):
     trace = ctl.trace_table()
     assert {"facilitating", "leader", "follower", "platoon"} <= set(trace["role"])
     assert not math.isnan(trace["x_m"].max())
+
+
+def test_comc_run_is_deterministic(tmp_path):
+    spec = RunSpec(load_scenario("1C"), "comc", seed=5, duration_s=330.0)
+    a = run_one(spec, tmp_path / "a")
+    b = run_one(spec, tmp_path / "b")
+    for name in ("vehicles.csv", "cycles.csv", "members.csv", "speed_cells.csv", "trace.csv"):
+        assert (spec.folder(tmp_path / "a") / name).read_bytes() == (
+            spec.folder(tmp_path / "b") / name
+        ).read_bytes(), name
+    drop = {"wall_s"}
+    assert {k: v for k, v in a.items() if k not in drop} == {
+        k: v for k, v in b.items() if k not in drop
+    }
+    assert a["cycles_completed"] >= 1
