@@ -1,0 +1,117 @@
+"""The performance record: optimiser, coupling overhead, batch throughput (markdown table).
+
+    python benchmarks/run_benchmarks.py --mode short   # about 1 minute
+    python benchmarks/run_benchmarks.py --mode full    # about 8 minutes: the README's table
+
+Timings are medians of repeated runs and are reported as ratios where a comparison is meant:
+the libsumo base and CoMC runs against the plain ``sumo`` binary on the same files (same
+network, routes, detectors and outputs, same end time), 2 workers against 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from comc_sumo.plan import solve_plan
+from comc_sumo.plan_cli import max_ramp_flow_sweep
+from comc_sumo.run import RunSpec, prepare_run_files, run_batch, simulate
+from comc_sumo.scenario import load_scenario
+from comc_sumo.session import sumo_binary
+
+MODES = {
+    # simulated seconds of the coupling runs, repeats, runs per throughput batch and their length
+    "short": {"sim_s": 1800.0, "repeat": 1, "batch_runs": 4, "batch_s": 600.0},
+    "full": {"sim_s": 7200.0, "repeat": 3, "batch_runs": 4, "batch_s": 7200.0},
+}
+
+
+def median_time(fn, repeat: int, number: int = 1) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t0) / number)
+    return statistics.median(times)
+
+
+def coupling(scenario: str, sim_s: float, repeat: int) -> dict[str, float]:
+    """Median wall time of the plain binary, a base run and a CoMC run on the same files."""
+    s = load_scenario(scenario)
+    walls: dict[str, list[float]] = {"binary": [], "base": [], "comc": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            for case in ("base", "comc"):
+                spec = RunSpec(s, case, 1, sim_s)
+                cfg, _ = prepare_run_files(spec, Path(tmp) / case)
+                result = simulate(spec, cfg)
+                walls[case].append(result.wall_s)
+                if case == "base":
+                    t0 = time.perf_counter()
+                    cmd = [str(sumo_binary()), "-c", str(cfg), "--end", str(result.end_s)]
+                    subprocess.run(cmd, check=True, capture_output=True)
+                    walls["binary"].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in walls.items()}
+
+
+def throughput(n_runs: int, sim_s: float, workers: int) -> float:
+    """Runs per minute of a batch of base and CoMC runs of 1C."""
+    s = load_scenario("1C")
+    specs = [
+        RunSpec(s, case, seed, sim_s)
+        for seed in range(1, n_runs // 2 + 1)
+        for case in ("base", "comc")
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        batch = run_batch(specs, Path(tmp), workers=workers, log=lambda _: None)
+        wall = time.perf_counter() - t0
+    assert not batch.failed
+    return len(specs) / wall * 60.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--mode", choices=sorted(MODES), default="short")
+    ap.add_argument("--scenario", default="2C", help="scenario of the coupling runs")
+    args = ap.parse_args()
+    m = MODES[args.mode]
+    plan_s = median_time(lambda: solve_plan(2200, 500), 7, number=200)
+    sweep_s = median_time(lambda: max_ramp_flow_sweep([0.2, 0.5, 0.8]), 7)
+    walls = coupling(args.scenario, m["sim_s"], m["repeat"])
+    tp1 = throughput(m["batch_runs"], m["batch_s"], 1)
+    tp2 = throughput(m["batch_runs"], m["batch_s"], 2)
+    print(
+        f"{args.mode} mode, {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
+        f"{platform.python_implementation()} {platform.python_version()}, SUMO 1.28.0, 0.1 s steps"
+    )
+    print("| what | value | ratio |")
+    print("|---|---|---|")
+    print(
+        f"| one plan solve (2C demand, 450 x 20 grid), median of 7 x 200 | "
+        f"{plan_s * 1e3:.3f} ms | |"
+    )
+    print(f"| Fig. 3 sweep (101 q_m x 3 rho), median of 7 | {sweep_s:.3f} s | |")
+    rep = f"{args.scenario}, {m['sim_s']:g} s + drain, median of {m['repeat']}"
+    print(f"| plain `sumo` binary, {rep} | {walls['binary']:.2f} s | 1.00 |")
+    for case in ("base", "comc"):
+        print(
+            f"| {case} run through libsumo, {rep} | {walls[case]:.2f} s | "
+            f"{walls[case] / walls['binary']:.2f} x binary |"
+        )
+    batch = f"{m['batch_runs']} runs of 1C x {m['batch_s']:g} s"
+    print(f"| batch throughput, 1 worker, {batch} | {tp1:.2f} runs/min | 1.00 |")
+    print(
+        f"| batch throughput, 2 workers, {batch} | {tp2:.2f} runs/min | "
+        f"{tp2 / tp1:.2f} x 1 worker |"
+    )
+
+
+if __name__ == "__main__":
+    main()
