@@ -215,12 +215,11 @@ class CoMCController:
         self._halt_since: dict[str, float] = {}
         self._registered: dict[str, float] = {}  # vehicle -> when it joined the queue
         self._released: set[str] = set()  # released once: never queued again
-        # Every held ramp vehicle has its own place in the queue: slot 0 is the WP, slot j
-        # is j vehicle lengths plus CC0 behind it. SUMO stops put each exactly there, so the
-        # queue stands at the standstill gap CC0 (W99 on its own compacts a queue down to a
-        # few cm, right at SUMO's collision threshold for W99, and creeps for minutes).
-        self._slots: list[str] = []
-        self._slot_m = params.length_m + params.cc0_m
+        # Every ramp vehicle gets a stop at the WP and the queue forms behind the first one.
+        # (Giving each its own slot j x (L + CC0) behind the WP, moved up after a release,
+        # was tried: the moving-up chains ended in low-speed W99 collisions in 4 of 60
+        # 7200 s CoMC runs, against none in 60 without slots; W99 does not brake for a
+        # stopped leader inside CC0.)
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
 
     # -- the per-step entry point --------------------------------------------------------
@@ -231,8 +230,7 @@ class CoMCController:
                 if self.flushed:
                     self.flushed += 1  # the controller has stood down; drive on
                 else:
-                    self._slots.append(veh)
-                    self.sim.stop_at(veh, site.RAMP_EDGE, self._slot_pos(len(self._slots) - 1))
+                    self.sim.stop_at(veh, site.RAMP_EDGE, self.cfg.wp_pos_m)
         if t + 1e-9 >= self._next_queue_check:
             # registration runs during cycles too, so a queue that moves up after a release
             # is still counted and the next request can follow the previous cycle at once
@@ -293,31 +291,11 @@ class CoMCController:
         if not appointed and t >= self.cfg.demand_end_s and not self._candidates():
             self._flush(queue)
 
-    def _slot_pos(self, j: int) -> float:
-        return max(self.cfg.wp_pos_m - j * self._slot_m, 1.0)
-
-    def _move_up(self, released: set[str]) -> None:
-        """After a release, every vehicle still held moves up to its new slot."""
-        held = []
-        for veh in self._slots:
-            if veh in released:
-                continue
-            st = self.sim.state(veh)
-            if st is not None and st.edge == site.RAMP_EDGE:  # not teleported away
-                held.append((veh, st))
-        self._slots = [veh for veh, _ in held]
-        for j, (veh, st) in enumerate(held):
-            new = self._slot_pos(j)
-            if new > st.pos_m + 0.5:
-                self.sim.cancel_stop(veh)
-                self.sim.stop_at(veh, site.RAMP_EDGE, new)
-
     def _flush(self, queue: list[tuple[str, VehicleState]]) -> None:
         """After the demand: no mainline vehicle is left to facilitate, so the waiting ramp
         vehicles drive on by themselves, and later ones are no longer stopped."""
         for veh in self.sim.lane_vehicles(RAMP_LANE):
             self.sim.cancel_stop(veh)
-        self._slots.clear()
         self.flushed = max(1, len(queue))
 
     def _candidates(self) -> list[tuple[str, float]]:
@@ -490,7 +468,8 @@ class CoMCController:
         if math.isnan(t_l):
             t_l = -math.inf
         gap = t_f_pred - t_l
-        k_rel = min(c.n_planned, math.floor(gap / self.h_c - 1 + 1e-9))
+        holds = math.floor(gap / self.h_c - 1 + 1e-9) if math.isfinite(gap) else c.n_planned
+        k_rel = min(c.n_planned, holds)
         c.gap_pred_at_release_s = gap
         if k_rel < 1:
             self._end_cycle(c, "aborted", f"gap not formed ({gap:.2f} s predicted)", t)
@@ -523,7 +502,6 @@ class CoMCController:
             self.sim.set_lc_parameter(veh, "lcAssertive", self.cfg.lc_assertive)
             self.sim.watch(veh)
             c.members.append(m)
-        self._move_up({m.veh for m in c.members})
         c.state = "RELEASED"
 
     def _steer_members(self, c: Cycle, t: float, t_f_pred: float, states) -> None:
