@@ -82,6 +82,7 @@ class Simulator(Protocol):
     def watched(self) -> dict[str, VehicleState]: ...
     def state(self, veh: str) -> VehicleState | None: ...
     def lane_vehicles(self, lane_id: str) -> tuple[str, ...]: ...
+    def lane_states(self, lane_id: str) -> list[tuple[str, VehicleState]]: ...
     def leader(self, veh: str, dist_m: float) -> tuple[str, float] | None: ...
     def follower(self, veh: str, dist_m: float) -> tuple[str, float] | None: ...
     def lane_change_mode(self, veh: str) -> int: ...
@@ -256,11 +257,11 @@ class CoMCController:
         (W99 queues compact slowly: a follower that comes within CC0 of a stopped leader
         coasts on at a few dm/s, so "speed exactly 0" would miss most of the queue.)
         """
-        on_ramp = []
-        for veh in self.sim.lane_vehicles(RAMP_LANE):
-            st = self.sim.state(veh)
-            if st is not None and st.edge == site.RAMP_EDGE and st.pos_m <= self.cfg.wp_pos_m + 1:
-                on_ramp.append((veh, st))
+        on_ramp = [
+            (veh, st)
+            for veh, st in self.sim.lane_states(RAMP_LANE)
+            if st.pos_m <= self.cfg.wp_pos_m + 1
+        ]
         on_ramp.sort(key=lambda vs: -vs[1].pos_m)
         queue = []
         for veh, st in on_ramp:  # the queue is the registered prefix, without holes
@@ -523,10 +524,11 @@ class CoMCController:
                 m.failed = True  # still on the acceleration lane at its end
                 self._hand_back(m)
                 continue
-            ref = m.ref.shifted(shift)
+            # the schedule moves with F's predicted arrival: read the reference `shift` earlier
             v_max = self.params.v_o_mps
             self.sim.command_speed(
-                m.veh, tracking_speed(ref, t, x, self.dt, self.cfg.tracking_tau_s, v_max)
+                m.veh,
+                tracking_speed(m.ref, t - shift, x, self.dt, self.cfg.tracking_tau_s, v_max),
             )
 
     def _record_merge(self, c: Cycle, m: Member, t: float, x: float) -> None:

@@ -285,6 +285,15 @@ class LibsumoSimulator:
     def lane_vehicles(self, lane_id: str) -> tuple[str, ...]:
         return tuple(self._lib.lane.getLastStepVehicleIDs(lane_id))
 
+    def lane_states(self, lane_id: str) -> list[tuple[str, VehicleState]]:
+        """Every vehicle on a lane with its state (two getters each: edge and lane are known)."""
+        edge, lane = lane_id.rsplit("_", 1)
+        v = self._veh
+        return [
+            (veh, VehicleState(edge, int(lane), v.getLanePosition(veh), v.getSpeed(veh)))
+            for veh in self._lib.lane.getLastStepVehicleIDs(lane_id)
+        ]
+
     def leader(self, veh: str, dist_m: float) -> tuple[str, float] | None:
         """Leader on the same lane within dist and the gap (back of leader to own front)."""
         res = self._veh.getLeader(veh, dist_m)

@@ -80,12 +80,6 @@ class Trajectory:
                 return s.t0 + (-s.v0 + math.sqrt(max(disc, 0.0))) / s.a
         return math.inf
 
-    def shifted(self, dt: float) -> Trajectory:
-        """The same motion, dt later."""
-        return Trajectory(
-            tuple(Segment(s.t0 + dt, s.x0, s.v0, s.a, s.duration) for s in self.segments)
-        )
-
 
 def speed_change(t0: float, x0: float, v0: float, v_c: float, rate_mps2: float) -> Trajectory:
     """From (x0, v0) at t0: change speed to v_c at ``rate_mps2`` (> 0), then hold v_c."""
