@@ -13,8 +13,9 @@ VOLATILE = {"wall_s"}
 
 
 def specs():
+    """Two base runs and a CoMC run long enough for its first cycles (1A requests near 100 s)."""
     s = load_scenario("1A")
-    return [RunSpec(s, "base", seed, DURATION) for seed in (1, 2)]
+    return [RunSpec(s, "base", seed, DURATION) for seed in (1, 2)] + [RunSpec(s, "comc", 1, 240.0)]
 
 
 def stable(summaries):
@@ -29,7 +30,8 @@ def uninterrupted(tmp_path_factory):
 
 def test_two_run_batch_writes_complete_results(uninterrupted):
     out, batch = uninterrupted
-    assert not batch.failed and len(batch.summaries) == 2
+    assert not batch.failed and len(batch.summaries) == 3
+    assert batch.summaries[2]["cycles_completed"] >= 1
     for spec in specs():
         folder = spec.folder(out)
         for name in ("summary.json", "vehicles.csv", "speed_cells.csv", "run.sumocfg"):
@@ -51,7 +53,7 @@ def test_failed_run_is_isolated_and_resume_gives_the_same_summary(
 
     monkeypatch.setattr(run_module, "simulate", crash_on_seed_2)
     first = run_batch(specs(), tmp_path, workers=1, log=lambda _: None)
-    assert [s["seed"] for s in first.summaries] == [1]
+    assert [(s["case"], s["seed"]) for s in first.summaries] == [("base", 1), ("comc", 1)]
     (failure,) = first.failed
     assert failure.seed == 2 and "controller exploded" in failure.error
     assert (failure.folder / "error.txt").is_file() and (failure.folder / "run.sumocfg").is_file()
@@ -60,7 +62,7 @@ def test_failed_run_is_isolated_and_resume_gives_the_same_summary(
     monkeypatch.setattr(run_module, "simulate", real)
     lines = []
     resumed = run_batch(specs(), tmp_path, workers=1, log=lines.append)
-    assert "1 complete run(s) skipped" in lines[0] and len(lines) == 2  # only seed 2 re-ran
+    assert "2 complete run(s) skipped" in lines[0] and len(lines) == 2  # only seed 2 re-ran
     assert not resumed.failed
     assert stable(resumed.summaries) == stable(clean.summaries)
 
@@ -80,8 +82,9 @@ def test_parallel_equals_serial(uninterrupted, tmp_path):
     par = run_batch(specs(), tmp_path, workers=2, log=lambda _: None)
     assert stable(par.summaries) == stable(clean.summaries)
     for spec in specs():
-        serial_csv = spec.folder(uninterrupted[0]) / "vehicles.csv"
-        assert (spec.folder(tmp_path) / "vehicles.csv").read_bytes() == serial_csv.read_bytes()
+        for name in ("vehicles.csv", "cycles.csv") if spec.case == "comc" else ("vehicles.csv",):
+            serial = spec.folder(uninterrupted[0]) / name
+            assert (spec.folder(tmp_path) / name).read_bytes() == serial.read_bytes(), name
 
 
 def test_cli_exits_non_zero_and_names_the_failed_run(tmp_path, capsys, monkeypatch):
