@@ -78,7 +78,8 @@ def detectors_xml(duration_s: float) -> str:
         f'file="{EDGEDATA_FILE}"/>'
     )
     # halts on the acceleration lane, the base case's failure mode: lane-area detectors
-    # over each of its sections count the vehicles that start halting there
+    # over each of its sections count the halts that start there (SUMO's E2 threshold for
+    # halting: below 1.39 m/s = 5 km/h); a vehicle that halts twice counts twice
     for s in SECTION_BY_EDGE.values():
         if s.is_merge_area:
             rows.append(

@@ -109,7 +109,7 @@ def safety_markdown(table: pd.DataFrame) -> str:
         ("unfinished", "unfinished", "{:.0f}"),
         ("not_inserted", "not inserted", "{:.0f}"),
         ("emergency_brakings_per_run", "emergency brakings / run", "{:.1f}"),
-        ("accel_lane_halts_per_run", "halts on the acceleration lane / run", "{:.1f}"),
+        ("accel_lane_halts_per_run", "halts below 5 km/h on the acceleration lane / run", "{:.1f}"),
         ("merge_success_rate", "merged in the gap", "{:.2%}"),
         ("min_merge_time_gap_s", "min merge time gap [s]", "{:.2f}"),
         ("cycles_per_run", "cycles / run", "{:.1f}"),
