@@ -42,17 +42,31 @@ def poisson_arrivals(rate_vph: float, duration_s: float, rng: np.random.Generato
     return times[times < duration_s]
 
 
-def make_arrivals(
-    q_m_vph_per_lane: float, q_r_vph: float, duration_s: float, seed: int
-) -> list[Arrival]:
-    """All arrivals of a run, sorted by departure time."""
+DemandProfile = tuple[tuple[float, float, float], ...]  # (from_s, q_m veh/h/lane, q_r veh/h)
+
+
+def make_arrivals(profile: DemandProfile, duration_s: float, seed: int) -> list[Arrival]:
+    """All arrivals of a run, sorted by departure time.
+
+    ``profile`` is piecewise constant: each row (from_s, q_m, q_r) holds from its start to the
+    next row's (the first starts at 0). Within a piece the streams are Poisson at its rates,
+    drawn piece after piece from the same three generators, so a constant demand is one piece.
+    """
     lane0, lane1, ramp = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+    ends = [row[0] for row in profile[1:]] + [duration_s]
+    pieces = [
+        (start, min(end, duration_s), q_m, q_r)
+        for (start, q_m, q_r), end in zip(profile, ends, strict=True)
+        if start < duration_s
+    ]
     arrivals = []
     for lane, rng in ((0, lane0), (1, lane1)):
-        for k, t in enumerate(poisson_arrivals(q_m_vph_per_lane, duration_s, rng)):
-            arrivals.append(Arrival(f"m{lane}.{k}", MAINLINE, lane, round(float(t), 3)))
-    for k, t in enumerate(poisson_arrivals(q_r_vph, duration_s, ramp)):
-        arrivals.append(Arrival(f"r.{k}", RAMP, 0, round(float(t), 3)))
+        times = [a + t for a, b, q_m, _ in pieces for t in poisson_arrivals(q_m, b - a, rng)]
+        arrivals += [
+            Arrival(f"m{lane}.{k}", MAINLINE, lane, round(float(t), 3)) for k, t in enumerate(times)
+        ]
+    times = [a + t for a, b, _, q_r in pieces for t in poisson_arrivals(q_r, b - a, ramp)]
+    arrivals += [Arrival(f"r.{k}", RAMP, 0, round(float(t), 3)) for k, t in enumerate(times)]
     arrivals.sort(key=lambda a: (a.depart_s, a.veh_id))
     return arrivals
 

@@ -89,7 +89,7 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
             f"network {site.NET_FILE} is missing: rebuild it with python -m comc_sumo.site"
         )
     s = spec.scenario
-    arrivals = make_arrivals(s.q_m_vph_per_lane, s.q_r_vph, spec.duration_s, spec.seed)
+    arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed)
     routes = write_routes(arrivals, s.vehicle, folder / "routes.rou.xml.gz")
     detectors = folder / "detectors.add.xml"
     detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")

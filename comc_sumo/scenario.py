@@ -43,7 +43,8 @@ _TOP_KEYS = {
     "vehicle",
     "reference",
 }
-_DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph"}
+_DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph", "profile"}
+_PROFILE_KEYS = {"from_s", "q_m_vph_per_lane", "q_r_vph"}
 _REFERENCE_PLAN_KEYS = {"v_c_kmh", "d_m", "n"}
 # the study's measures (spec 4), in the order its tables give them
 MEASURES = (
@@ -72,8 +73,11 @@ class Scenario:
     """One demand case of the experiment, with its model parameters and the study's figures."""
 
     name: str
-    q_m_vph_per_lane: float
+    q_m_vph_per_lane: float  # the demand the (fixed) plan is computed for
     q_r_vph: float
+    # piecewise-constant demand: (from_s, q_m veh/h/lane, q_r veh/h) rows, the first from 0;
+    # empty means constant at q_m and q_r
+    demand_profile: tuple[tuple[float, float, float], ...] = ()
     duration_s: float = 7200.0
     seeds: tuple[int, ...] = tuple(range(1, 11))
     params: ModelParams = field(default_factory=ModelParams)
@@ -83,6 +87,11 @@ class Scenario:
     # case ("base" | "comc") -> measure -> value; the study's VISSIM results
     reference_results: Mapping[str, Mapping[str, float]] = field(default_factory=dict, hash=False)
     source: Path | None = None
+
+    def __post_init__(self) -> None:
+        if not self.demand_profile:
+            constant = ((0.0, self.q_m_vph_per_lane, self.q_r_vph),)
+            object.__setattr__(self, "demand_profile", constant)
 
     def plan(self, **overrides: float | None) -> PlanResult:
         """The CoMC plan of this demand with the scenario's parameters (and overrides)."""
@@ -135,19 +144,25 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     if not isinstance(name, str) or not name.strip():
         raise fail("name", name, "must be a non-empty string")
 
-    demand = _table(data, "demand", where, required=True)
-    _no_unknown(demand, _DEMAND_KEYS, "demand.", where)
-    flows = {}
-    for key in ("q_m_vph_per_lane", "q_r_vph"):
-        if key not in demand:
-            raise ScenarioError(f"{where}: demand.{key} is missing")
-        flows[key] = demand[key]
-        if not _positive(flows[key]):
-            raise fail(f"demand.{key}", flows[key], "must be a number > 0")
-
     duration = data.get("duration_s", 7200)
     if not _positive(duration):
         raise fail("duration_s", duration, "must be a number of seconds > 0")
+
+    demand = _table(data, "demand", where, required=True)
+    _no_unknown(demand, _DEMAND_KEYS, "demand.", where)
+    profile = _profile(demand.get("profile"), where, fail)
+    flows = {}
+    for i, key in ((1, "q_m_vph_per_lane"), (2, "q_r_vph")):
+        if key in demand:
+            flows[key] = demand[key]
+        elif profile is not None:  # the fixed plan is for the time-average demand
+            flows[key] = _time_average(profile, i, float(duration))
+        else:
+            raise ScenarioError(f"{where}: demand.{key} is missing")
+        if not _positive(flows[key]):
+            raise fail(f"demand.{key}", flows[key], "must be a number > 0")
+    if profile is None:
+        profile = ((0.0, flows["q_m_vph_per_lane"], flows["q_r_vph"]),)
 
     seeds = data.get("seeds", list(range(1, 11)))
     if (
@@ -196,6 +211,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         name=name.strip(),
         q_m_vph_per_lane=flows["q_m_vph_per_lane"],
         q_r_vph=flows["q_r_vph"],
+        demand_profile=profile,
         duration_s=float(duration),
         seeds=tuple(seeds),
         params=params,
@@ -205,6 +221,44 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         reference_results=ref_results,
         source=source,
     )
+
+
+def _profile(rows: object, where: str, fail) -> tuple[tuple[float, float, float], ...] | None:
+    """demand.profile: a list of {from_s, q_m_vph_per_lane, q_r_vph}, from_s rising from 0."""
+    if rows is None:
+        return None
+    if not isinstance(rows, list) or not rows:
+        raise fail("demand.profile", rows, "must be a non-empty list of tables")
+    out = []
+    for i, row in enumerate(rows):
+        key = f"demand.profile[{i}]"
+        if not isinstance(row, Mapping):
+            raise fail(key, row, "must be a table {from_s, q_m_vph_per_lane, q_r_vph}")
+        _no_unknown(row, _PROFILE_KEYS, f"{key}.", where)
+        missing = sorted(_PROFILE_KEYS - set(row))
+        if missing:
+            raise ScenarioError(f"{where}: {key} is missing {missing}")
+        start = row["from_s"]
+        if not (is_number(start) and start >= 0):
+            raise fail(f"{key}.from_s", start, "must be a number of seconds >= 0")
+        if (i == 0 and start != 0) or (i > 0 and start <= out[-1][0]):
+            raise fail(f"{key}.from_s", start, "must start at 0 and rise from row to row")
+        for flow in ("q_m_vph_per_lane", "q_r_vph"):
+            if not _positive(row[flow]):
+                raise fail(f"{key}.{flow}", row[flow], "must be a number > 0")
+        out.append((float(start), float(row["q_m_vph_per_lane"]), float(row["q_r_vph"])))
+    return tuple(out)
+
+
+def _time_average(
+    profile: tuple[tuple[float, float, float], ...], col: int, duration: float
+) -> float:
+    ends = [row[0] for row in profile[1:]] + [duration]
+    total = sum(
+        row[col] * max(0.0, min(end, duration) - row[0])
+        for row, end in zip(profile, ends, strict=True)
+    )
+    return round(total / duration, 6)
 
 
 def _positive(x: object) -> bool:

@@ -9,20 +9,24 @@ from comc_sumo.demand import MAINLINE, RAMP, make_arrivals, poisson_arrivals, wr
 from comc_sumo.vehicles import VehicleType
 
 
+def const(q_m, q_r):
+    return ((0.0, q_m, q_r),)
+
+
 def test_same_seed_same_arrivals_other_seed_others():
-    a = make_arrivals(2200, 500, 3600, seed=7)
-    assert a == make_arrivals(2200, 500, 3600, seed=7)
-    assert a != make_arrivals(2200, 500, 3600, seed=8)
+    a = make_arrivals(const(2200, 500), 3600, seed=7)
+    assert a == make_arrivals(const(2200, 500), 3600, seed=7)
+    assert a != make_arrivals(const(2200, 500), 3600, seed=8)
 
 
 def test_ramp_flow_does_not_reshuffle_the_mainline():
-    main = [x for x in make_arrivals(2000, 300, 1800, seed=3) if x.path == MAINLINE]
-    assert main == [x for x in make_arrivals(2000, 500, 1800, seed=3) if x.path == MAINLINE]
+    main = [x for x in make_arrivals(const(2000, 300), 1800, seed=3) if x.path == MAINLINE]
+    assert main == [x for x in make_arrivals(const(2000, 500), 1800, seed=3) if x.path == MAINLINE]
 
 
 def test_rates_and_lane_split():
     duration = 7200
-    arrivals = make_arrivals(2200, 500, duration, seed=1)
+    arrivals = make_arrivals(const(2200, 500), duration, seed=1)
     for lane in (0, 1):
         n = sum(1 for x in arrivals if x.path == MAINLINE and x.lane == lane)
         expected = 2200 * duration / 3600
@@ -41,9 +45,32 @@ def test_headways_are_exponential():
 
 
 def test_route_file_is_byte_identical_for_a_seed(tmp_path):
-    a = make_arrivals(2000, 300, 600, seed=5)
+    a = make_arrivals(const(2000, 300), 600, seed=5)
     p1 = write_routes(a, VehicleType(), tmp_path / "a.rou.xml.gz")
     p2 = write_routes(a, VehicleType(), tmp_path / "b.rou.xml.gz")
     assert p1.read_bytes() == p2.read_bytes()
     text = gzip.decompress(p1.read_bytes()).decode()
     assert text.count("<vehicle ") == len(a) and 'carFollowModel="W99"' in text
+
+
+def test_constant_demand_arrivals_are_those_of_the_published_runs():
+    """The README's numbers were simulated with these arrivals: a change here changes them."""
+    a = make_arrivals(const(2200, 500), 7200, seed=1)
+    assert len(a) == 9723
+    assert [(x.veh_id, x.depart_s) for x in a[:3]] == [
+        ("r.0", 1.918),
+        ("r.1", 2.463),
+        ("m1.0", 2.778),
+    ]
+
+
+def test_piecewise_profile_rates():
+    profile = ((0.0, 1000, 200), (3600.0, 2400, 800), (7200.0, 1000, 200))
+    a = make_arrivals(profile, 10800, seed=4)
+    for (start, q_m, q_r), end in zip(profile, (3600.0, 7200.0, 10800.0), strict=True):
+        inside = [x for x in a if start <= x.depart_s < end]
+        n_main = sum(x.path == MAINLINE for x in inside)
+        n_ramp = sum(x.path == RAMP for x in inside)
+        assert abs(n_main - 2 * q_m) < 5 * (2 * q_m) ** 0.5
+        assert abs(n_ramp - q_r) < 5 * q_r**0.5
+    assert a == make_arrivals(profile, 10800, seed=4)

@@ -3,6 +3,7 @@
 import pytest
 
 from comc_sumo.errors import ScenarioError
+from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.scenario import load_scenario, load_scenarios
 
 GOOD = """
@@ -56,3 +57,38 @@ def test_malformed_scenario_names_the_field(tmp_path, text, needle):
 def test_unknown_scenario_lists_known_ones():
     with pytest.raises(ScenarioError, match="1A, 1B"):
         load_scenario("3Z")
+
+
+def test_time_varying_scenarios_load_with_their_average():
+    peak = load_scenario(SCENARIO_DIR / "time_varying" / "peak.toml")
+    assert peak.demand_profile[2] == (2400.0, 2300.0, 500.0)
+    assert peak.q_m_vph_per_lane == pytest.approx(14_640_000 / 7200)
+    assert peak.q_r_vph == pytest.approx(3_120_000 / 7200)
+    surge = load_scenario(SCENARIO_DIR / "time_varying" / "ramp_surge.toml")
+    assert (surge.q_m_vph_per_lane, surge.q_r_vph) == (2000.0, 350.0)
+    assert surge.plan().feasible
+    # constant scenarios are one piece
+    assert load_scenario("1A").demand_profile == ((0.0, 2000, 300),)
+
+
+@pytest.mark.parametrize(
+    "rows,needle",
+    [
+        ("[{ from_s = 10, q_m_vph_per_lane = 2000, q_r_vph = 300 }]", "must start at 0"),
+        (
+            "[{ from_s = 0, q_m_vph_per_lane = 2000, q_r_vph = 300 },"
+            " { from_s = 0, q_m_vph_per_lane = 2000, q_r_vph = 300 }]",
+            "profile[1].from_s",
+        ),
+        ("[{ from_s = 0, q_m_vph_per_lane = -1, q_r_vph = 300 }]", "profile[0].q_m_vph_per_lane"),
+        ("[{ from_s = 0, q_m_vph_per_lane = 2000 }]", "missing ['q_r_vph']"),
+        ("[{ from_s = 0, q_m = 2000, q_r_vph = 300 }]", "unknown field demand.profile[0].q_m"),
+        ("[]", "non-empty list"),
+    ],
+)
+def test_malformed_profile_names_the_row(tmp_path, rows, needle):
+    f = tmp_path / "tv.toml"
+    f.write_text(f"[demand]\nprofile = {rows}\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(f)
+    assert needle in str(info.value)
