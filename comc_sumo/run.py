@@ -211,6 +211,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
         if final.exists():
             shutil.rmtree(final)
         os.replace(tmp, final)
+        shutil.rmtree(_failed_folder(final), ignore_errors=True)  # an earlier failure is redone
         return summary
     except Exception:
         # keep what the failed run wrote (SUMO's log above all) and say why it failed

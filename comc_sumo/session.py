@@ -215,13 +215,6 @@ class SumoSession:
         """Vehicles in the network plus those still waiting to be inserted or loaded."""
         return self.lib.simulation.getMinExpectedNumber()
 
-    def pending_vehicle_ids(self) -> tuple[str, ...]:
-        """Vehicles whose departure time has passed but which could not be inserted yet."""
-        return tuple(self.lib.simulation.getPendingVehicles())
-
-    def running_vehicle_ids(self) -> tuple[str, ...]:
-        return tuple(self.lib.vehicle.getIDList())
-
 
 class VehicleState(NamedTuple):
     """What a controller reads of a vehicle: where it is and how fast it goes."""

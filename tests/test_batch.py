@@ -65,6 +65,7 @@ def test_failed_run_is_isolated_and_resume_gives_the_same_summary(
     assert "2 complete run(s) skipped" in lines[0] and len(lines) == 2  # only seed 2 re-ran
     assert not resumed.failed
     assert stable(resumed.summaries) == stable(clean.summaries)
+    assert not failure.folder.exists()  # the redone run cleared its failure
 
 
 def test_corrupt_summary_is_detected_and_redone(uninterrupted, tmp_path):
