@@ -45,6 +45,7 @@ Rules, where the spec leaves a choice:
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -52,8 +53,9 @@ import pandas as pd
 
 from comc_sumo import site
 from comc_sumo.errors import ParameterError
+from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
 from comc_sumo.params import ModelParams
-from comc_sumo.plan import Plan
+from comc_sumo.plan import Plan, solve_plan
 from comc_sumo.session import VehicleState
 from comc_sumo.trajectory import (
     Trajectory,
@@ -65,6 +67,7 @@ from comc_sumo.trajectory import (
 )
 
 RAMP_LANE = f"{site.RAMP_EDGE}_0"
+PLAN_MODES = ("fixed", "adaptive")
 QUEUE_SPEED_MPS = 1.0  # slower than this behind the WP: the vehicle has joined the queue
 STOP_DECEL_MPS2 = 4.5  # the CAV's decel: how a creeping queued vehicle comes to rest
 
@@ -83,6 +86,7 @@ class Simulator(Protocol):
     def state(self, veh: str) -> VehicleState | None: ...
     def lane_vehicles(self, lane_id: str) -> tuple[str, ...]: ...
     def lane_states(self, lane_id: str) -> list[tuple[str, VehicleState]]: ...
+    def loop_counts(self, loop_ids: tuple[str, ...]) -> list[int]: ...
     def leader(self, veh: str, dist_m: float) -> tuple[str, float] | None: ...
     def follower(self, veh: str, dist_m: float) -> tuple[str, float] | None: ...
     def lane_change_mode(self, veh: str) -> int: ...
@@ -118,6 +122,12 @@ class ControllerConfig:
     max_wait_factor: float = 3.0
     demand_end_s: float = math.inf
     cycle_timeout_s: float = 120.0  # beyond d / v_C
+    # online re-planning (issue 7): "fixed" keeps the plan of the scenario's demand (the
+    # study's setting); "adaptive" re-solves it before each request from the controller's own
+    # detectors: upstream counts over both lanes at x = 500 m and ramp counts near its start,
+    # per 60 s interval, over a rolling window
+    plan_mode: str = "fixed"
+    estimate_window_s: float = 600.0
     trace_cycles: int = 3
     trace_every_s: float = 0.5
     trace_followers: int = 30
@@ -162,6 +172,8 @@ class Cycle:
     t_l_pred: float
     lc_mode_before: int
     banned: dict[str, tuple[str, ...]]
+    v_c_kmh: float  # the plan this cycle ran with
+    d_m: float
     queue: tuple[str, ...]  # the registered vehicles to release, head first
     state: str = "FACILITATING"
     f_ref: Trajectory | None = None
@@ -194,19 +206,20 @@ class CoMCController:
         self.plan = plan
         self.params = params
         self.cfg = config or ControllerConfig()
-        self.v_c = plan.v_c_kmh / 3.6
-        self.h_c = params.headway_s(self.v_c)
-        self.d = plan.d_m
-        self.n = plan.n
+        if self.cfg.plan_mode not in PLAN_MODES:
+            raise ParameterError(f"plan mode {self.cfg.plan_mode!r}: give one of {PLAN_MODES}")
         self.a_launch = self.cfg.launch_accel_fraction * params.a_max_mps2
-        run_up = self.cfg.wp_to_mp_m
-        if run_up < self.v_c**2 / (2 * self.a_launch):
+        if not self._reachable(plan):
             raise ParameterError(
-                f"WP-to-MP run-up {run_up} m cannot bring the platoon to v_C = "
+                f"WP-to-MP run-up {self.cfg.wp_to_mp_m} m cannot bring the platoon to v_C = "
                 f"{plan.v_c_kmh:.1f} km/h at {self.a_launch:.2f} m/s^2"
             )
-        self.lam_vps = plan.q_r_vph / 3600.0
-        self.sc_x = site.MP_X - self.d
+        self._use_plan(plan)
+        self.plan_log: list[dict] = []
+        self._counts: deque[tuple[int, int]] = deque(
+            maxlen=max(1, round(self.cfg.estimate_window_s / COUNT_PERIOD_S))
+        )
+        self._next_count = COUNT_PERIOD_S + 1e-6  # read each interval once it is complete
         self.dt = sim.step_length_s
         self.cycle: Cycle | None = None
         self.cycles: list[Cycle] = []
@@ -223,9 +236,57 @@ class CoMCController:
         # stopped leader inside CC0.)
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
 
+    # -- the plan in use ------------------------------------------------------------------
+    def _reachable(self, plan: Plan) -> bool:
+        v_c = plan.v_c_kmh / 3.6
+        return self.cfg.wp_to_mp_m >= v_c**2 / (2 * self.a_launch)
+
+    def _use_plan(self, plan: Plan) -> None:
+        """Take (n, d, v_C) from a plan; only between cycles, so a cycle keeps its plan."""
+        self.v_c = plan.v_c_kmh / 3.6
+        self.h_c = self.params.headway_s(self.v_c)
+        self.d = plan.d_m
+        self.n = plan.n
+        self.lam_vps = plan.q_r_vph / 3600.0
+        self.sc_x = site.MP_X - self.d
+
+    def _replan(self, t: float) -> None:
+        """Re-solve the plan for the demand the detectors saw over the rolling window."""
+        if not self._counts:
+            return
+        hours = len(self._counts) * COUNT_PERIOD_S / 3600.0
+        q_m = sum(c[0] for c in self._counts) / 2 / hours  # per lane
+        q_r = sum(c[1] for c in self._counts) / hours
+        row = {"time_s": t, "q_m_est_vph_per_lane": q_m, "q_r_est_vph": q_r}
+        result = solve_plan(q_m, q_r, params=self.params) if q_m > 0 and q_r > 0 else None
+        if isinstance(result, Plan) and self._reachable(result):
+            if (result.v_c_kmh, result.d_m, result.n) == (self.v_c * 3.6, self.d, self.n):
+                return
+            self._use_plan(result)
+            row.update(action="changed", v_c_kmh=result.v_c_kmh, d_m=result.d_m, n=result.n)
+        else:
+            if self.plan_log and self.plan_log[-1]["action"] == "fallback":
+                return  # said once until the estimate has a plan again
+            reason = result.reason if result is not None else "no flow counted"
+            row.update(action="fallback", v_c_kmh=self.v_c * 3.6, d_m=self.d, n=self.n)
+            row["reason"] = f"kept the last feasible plan: {reason}"
+        self.plan_log.append(row)
+
+    def _count(self, t: float) -> None:
+        if t + 1e-9 < self._next_count:
+            return
+        self._next_count += COUNT_PERIOD_S
+        up0, up1, ramp = self.sim.loop_counts(CONTROL_LOOPS)
+        self._counts.append((up0 + up1, ramp))
+
+    def plan_table(self) -> pd.DataFrame:
+        return pd.DataFrame(self.plan_log)
+
     # -- the per-step entry point --------------------------------------------------------
     def step(self) -> None:
         t = self.sim.time_s
+        if self.cfg.plan_mode == "adaptive":
+            self._count(t)
         for veh in self.sim.departed():
             if veh.startswith("r."):
                 if self.flushed:
@@ -274,6 +335,8 @@ class CoMCController:
         return queue
 
     def _maybe_request(self, t: float, queue: list[tuple[str, VehicleState]]) -> None:
+        if self.cfg.plan_mode == "adaptive" and len(queue) >= 1:
+            self._replan(t)
         if not queue:
             self._halt_since.clear()
             return
@@ -354,6 +417,8 @@ class CoMCController:
             t_l_pred=t_l,
             lc_mode_before=self.sim.lane_change_mode(f),
             banned=banned,
+            v_c_kmh=self.v_c * 3.6,
+            d_m=self.d,
             queue=tuple(v for v, _ in queue),
         )
         self.sim.set_lane_change_mode(f, 0)  # F keeps its lane for the whole cycle
@@ -620,6 +685,8 @@ class CoMCController:
                 {
                     "cycle": c.cycle_id,
                     "t_request_s": c.t_request,
+                    "v_c_kmh": c.v_c_kmh,
+                    "d_m": c.d_m,
                     "n_planned": c.n_planned,
                     "n_released": c.n_released,
                     "facilitating": c.facilitating,
@@ -710,4 +777,7 @@ class CoMCController:
             "n": self.plan.n,
             "wp_to_mp_m": self.cfg.wp_to_mp_m,
             "flushed_after_demand": self.flushed,
+            "plan_mode": self.cfg.plan_mode,
+            "plan_changes": sum(r["action"] == "changed" for r in self.plan_log),
+            "plan_fallbacks": sum(r["action"] == "fallback" for r in self.plan_log),
         }

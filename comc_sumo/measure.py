@@ -50,6 +50,13 @@ CELL_FROM_X = 500.0
 ENTRY, EXIT = "entry", "exit"
 CROSSINGS_FILE = "crossings.xml"
 HALTS_FILE = "halts.xml"
+# the controller's own detectors (adaptive plan): upstream on both lanes at x = 500 m, and on
+# the ramp 20 m after its start, ahead of any queue; counts per 60 s interval
+CONTROL_LOOPS = ("ctl_up_0", "ctl_up_1", "ctl_ramp")
+COUNT_PERIOD_S = 60.0
+CONTROL_FILE = "control_loops.xml"
+CONTROL_X = 500.0
+CONTROL_RAMP_POS_M = 20.0
 EDGEDATA_FILE = "edgedata.xml"
 
 STATUSES = ("measured", "unfinished", "not_inserted", "incomplete")
@@ -77,6 +84,14 @@ def detectors_xml(duration_s: float) -> str:
         f'    <edgeData id="cells" period="{CELL_PERIOD_S:g}" begin="0" end="{duration_s:g}" '
         f'file="{EDGEDATA_FILE}"/>'
     )
+    up = section_at(CONTROL_X)
+    ctl = [(f"ctl_up_{lane}", up.lane_id(lane), CONTROL_X - up.x0) for lane in range(up.lanes)]
+    ctl.append(("ctl_ramp", f"{RAMP_EDGE}_0", CONTROL_RAMP_POS_M))
+    rows += [
+        f'    <inductionLoop id="{i}" lane="{lane}" pos="{pos + 0.5:.2f}" '
+        f'period="{COUNT_PERIOD_S:g}" file="{CONTROL_FILE}"/>'
+        for i, lane, pos in ctl
+    ]
     # halts on the acceleration lane, the base case's failure mode: lane-area detectors
     # over each of its sections count the halts that start there (SUMO's E2 threshold for
     # halting: below 1.39 m/s = 5 km/h); a vehicle that halts twice counts twice

@@ -28,7 +28,7 @@ import pandas as pd
 
 from comc_sumo import measure, site
 from comc_sumo.cli import OneLineParser, UsageError, run_main
-from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.controller import PLAN_MODES, CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
 from comc_sumo.plan import NoPlan, Plan
@@ -61,6 +61,7 @@ class RunSpec:
     # After the demand stops, the simulation goes on until the network is empty (at most
     # drain_s): every vehicle of the demand is measured, the slowest included.
     drain_s: float = 1800.0
+    plan_mode: str = "fixed"  # CoMC only: "adaptive" re-plans online (ControllerConfig)
 
     def __post_init__(self) -> None:
         if self.case not in CASES:
@@ -73,9 +74,22 @@ class RunSpec:
             raise UsageError(f"drain {self.drain_s!r} s must be >= 0")
         if self.seed < 0:
             raise UsageError(f"seed {self.seed} must be >= 0")
+        if self.plan_mode not in PLAN_MODES:
+            raise UsageError(
+                f"unknown plan mode {self.plan_mode!r}: give one of {', '.join(PLAN_MODES)}"
+            )
+
+    @property
+    def label(self) -> str:
+        """The case as results name it: base, comc, or comc-adaptive."""
+        return (
+            f"{self.case}-adaptive"
+            if self.case == "comc" and self.plan_mode == "adaptive"
+            else self.case
+        )
 
     def folder(self, out_root: Path) -> Path:
-        return out_root / self.scenario.name / self.case / f"seed-{self.seed}"
+        return out_root / self.scenario.name / self.label / f"seed-{self.seed}"
 
 
 def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]:
@@ -140,7 +154,7 @@ def simulate(spec: RunSpec, config_file: Path) -> SimResult:
             LibsumoSimulator(session),
             comc_plan(spec.scenario),
             spec.scenario.params,
-            ControllerConfig(demand_end_s=spec.duration_s),
+            ControllerConfig(demand_end_s=spec.duration_s, plan_mode=spec.plan_mode),
         )
         while session.time_s < spec.duration_s - 1e-9 or (
             session.vehicles_expected() > 0 and session.time_s < end - 1e-9
@@ -172,7 +186,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
         collisions.to_csv(tmp / "collisions.csv", index=False)
         summary = {
             "scenario": spec.scenario.name,
-            "case": spec.case,
+            "case": spec.label,
             "seed": spec.seed,
             "duration_s": spec.duration_s,
             "step_length_s": spec.step_length_s,
@@ -203,6 +217,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
                 measure.CROSSINGS_FILE,
                 measure.EDGEDATA_FILE,
                 measure.HALTS_FILE,
+                measure.CONTROL_FILE,
                 "tripinfo.xml",
                 "collisions.xml",
             ):
@@ -233,9 +248,10 @@ def _controller_outputs(controller: CoMCController | None, spec: RunSpec, folder
     controller.cycle_table().to_csv(folder / "cycles.csv", index=False)
     controller.member_table().to_csv(folder / "members.csv", index=False)
     controller.trace_table().to_csv(folder / "trace.csv", index=False)
+    controller.plan_table().to_csv(folder / "plans.csv", index=False)
     return {
         **controller.summary(),
-        "expected_cycles": spec.scenario.q_r_vph * spec.duration_s / 3600.0 / controller.n,
+        "expected_cycles": spec.scenario.q_r_vph * spec.duration_s / 3600.0 / controller.plan.n,
     }
 
 
@@ -434,6 +450,12 @@ def build_parser() -> OneLineParser:
     p.add_argument("--force", action="store_true", help="redo complete runs")
     p.add_argument("--keep-sumo-output", action="store_true", help="keep SUMO's raw XML outputs")
     p.add_argument(
+        "--plan",
+        choices=PLAN_MODES,
+        default="fixed",
+        help="CoMC plan: fixed for the scenario's demand (default, the study's) or adaptive",
+    )
+    p.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
         help="run on an existing Dask cluster instead of local processes",
@@ -481,6 +503,7 @@ def _main(argv: Sequence[str] | None) -> int:
             duration_s=args.duration if args.duration is not None else s.duration_s,
             step_length_s=args.step_length,
             drain_s=args.drain,
+            plan_mode=args.plan,
         )
         for s in scenarios
         for c in cases

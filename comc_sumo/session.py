@@ -297,6 +297,10 @@ class LibsumoSimulator:
         fid, gap = self._veh.getFollower(veh, dist_m)
         return (fid, gap + self._veh.getMinGap(fid)) if fid else None
 
+    def loop_counts(self, loop_ids: tuple[str, ...]) -> list[int]:
+        """Vehicles each induction loop counted in its last complete interval."""
+        return [self._lib.inductionloop.getLastIntervalVehicleNumber(i) for i in loop_ids]
+
     def lane_change_mode(self, veh: str) -> int:
         return self._veh.getLaneChangeMode(veh)
 

@@ -2,6 +2,7 @@
 
 import math
 
+import pandas as pd
 import pytest
 
 from comc_sumo import site
@@ -247,3 +248,39 @@ def test_comc_run_is_deterministic(tmp_path):
         k: v for k, v in b.items() if k not in drop
     }
     assert a["cycles_completed"] >= 1
+
+
+def test_adaptive_plan_follows_a_ramp_surge(tmp_path):
+    from comc_sumo.scenario import parse_scenario
+
+    surge = parse_scenario(
+        {
+            "name": "surge",
+            "demand": {
+                "q_m_vph_per_lane": 2000,
+                "q_r_vph": 300,  # the fixed plan's demand
+                "profile": [
+                    {"from_s": 0, "q_m_vph_per_lane": 2000, "q_r_vph": 300},
+                    {"from_s": 300, "q_m_vph_per_lane": 2000, "q_r_vph": 600},
+                ],
+            },
+        }
+    )
+    adaptive = RunSpec(surge, "comc", 3, 1200.0, plan_mode="adaptive")
+    fixed = RunSpec(surge, "comc", 3, 1200.0)
+    a, f = run_one(adaptive, tmp_path), run_one(fixed, tmp_path)
+    assert adaptive.folder(tmp_path).parent.name == "comc-adaptive" and a["case"] == "comc-adaptive"
+    assert f["plan_changes"] == 0 and f["plan_mode"] == "fixed"
+    assert a["plan_changes"] >= 1 and a["plan_fallbacks"] == 0
+    plans = pd.read_csv(adaptive.folder(tmp_path) / "plans.csv")
+    assert plans["q_r_est_vph"].max() > 450  # the surge was seen
+    cycles = pd.read_csv(adaptive.folder(tmp_path) / "cycles.csv")
+    assert cycles["n_planned"].max() > load_scenario("1A").plan().n  # bigger platoons
+    assert a["collisions"] == 0 and a["unfinished"] == 0
+
+
+def test_unknown_plan_mode_is_refused():
+    from comc_sumo.cli import UsageError
+
+    with pytest.raises(UsageError, match="plan mode"):
+        RunSpec(load_scenario("1A"), "comc", 1, 60.0, plan_mode="psychic")
