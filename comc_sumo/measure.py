@@ -55,6 +55,8 @@ HALTS_FILE = "halts.xml"
 CONTROL_LOOPS = ("ctl_up_0", "ctl_up_1", "ctl_ramp")
 COUNT_PERIOD_S = 60.0
 CONTROL_FILE = "control_loops.xml"
+LANE_CHANGE_FILE = "lane_changes.xml"
+LC_PERIOD_S = 10.0
 CONTROL_X = 500.0
 CONTROL_RAMP_POS_M = 20.0
 EDGEDATA_FILE = "edgedata.xml"
@@ -83,6 +85,14 @@ def detectors_xml(duration_s: float) -> str:
     rows.append(
         f'    <edgeData id="cells" period="{CELL_PERIOD_S:g}" begin="0" end="{duration_s:g}" '
         f'file="{EDGEDATA_FILE}"/>'
+    )
+    # lane changes out of the outer lane upstream of MP, per 10 s, for the realised rho:
+    # in the two-lane sections a change out of the outer lane can only go to the inner lane
+    upstream = " ".join(s.edge_id for s in SECTION_BY_EDGE.values() if s.x1 <= MP_X)
+    rows.append(
+        f'    <laneData id="lane_changes" period="{LC_PERIOD_S:g}" begin="0" '
+        f'end="{duration_s:g}" edges="{upstream}" excludeEmpty="true" '
+        f'writeAttributes="laneChangedFrom" file="{LANE_CHANGE_FILE}"/>'
     )
     up = section_at(CONTROL_X)
     ctl = [(f"ctl_up_{lane}", up.lane_id(lane), CONTROL_X - up.x0) for lane in range(up.lanes)]
@@ -280,3 +290,50 @@ def read_accel_lane_halts(path: Path) -> int:
             total += float(el.get("startedHalts", 0.0))
         el.clear()
     return round(total)
+
+
+def read_outer_lane_changes(path: Path) -> pd.DataFrame:
+    """Changes out of the outer lane per 10 s and upstream section: time_from_s, x_from_m, n."""
+    rows = []
+    begin = 0.0
+    for _, el in ET.iterparse(path, events=("start",)):
+        if el.tag == "interval":
+            begin = float(el.get("begin"))
+        elif el.tag == "lane":
+            edge, lane = el.get("id").rsplit("_", 1)
+            section = SECTION_BY_EDGE.get(edge)
+            n = float(el.get("laneChangedFrom", 0.0))
+            if section is not None and int(lane) == section.outer_lane and n > 0:
+                rows.append((begin, section.x0, n))
+    return pd.DataFrame(rows, columns=["time_from_s", "x_from_m", "n"])
+
+
+def realised_rho(
+    changes: pd.DataFrame,
+    cycles: pd.DataFrame,
+    q_m_vph_per_lane: float,
+    capacity_inner_vph: float,
+) -> float:
+    """Outer -> inner changes on each cycle's control segment upstream of MP (SC..MP) while it
+    ran, per hour of cycle time, over the spare inner-lane capacity C - q_m (cf. eq. 16).
+
+    Counted in 10 s bins that lie inside [request, end] of a cycle, on the sections that start
+    at or after the cycle's SC rounded down to its section.
+    """
+    spare = capacity_inner_vph - q_m_vph_per_lane
+    if changes.empty or cycles.empty or spare <= 0:
+        return math.nan
+    total, hours = 0.0, 0.0
+    for c in cycles.itertuples():
+        t0, t1 = c.t_request_s, c.t_end_s
+        if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
+            continue
+        sc_floor = math.floor((MP_X - c.d_m) / SECTION_M) * SECTION_M
+        inside = changes[
+            (changes["time_from_s"] >= t0)
+            & (changes["time_from_s"] + LC_PERIOD_S <= t1)
+            & (changes["x_from_m"] >= sc_floor)
+        ]
+        total += inside["n"].sum()
+        hours += math.floor((t1 - t0) / LC_PERIOD_S) * LC_PERIOD_S / 3600.0
+    return total / hours / spare if hours > 0 else math.nan

@@ -218,6 +218,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
                 measure.EDGEDATA_FILE,
                 measure.HALTS_FILE,
                 measure.CONTROL_FILE,
+                measure.LANE_CHANGE_FILE,
                 "tripinfo.xml",
                 "collisions.xml",
             ):
@@ -249,8 +250,17 @@ def _controller_outputs(controller: CoMCController | None, spec: RunSpec, folder
     controller.member_table().to_csv(folder / "members.csv", index=False)
     controller.trace_table().to_csv(folder / "trace.csv", index=False)
     controller.plan_table().to_csv(folder / "plans.csv", index=False)
+    changes = measure.read_outer_lane_changes(folder / measure.LANE_CHANGE_FILE)
+    rho = measure.realised_rho(
+        changes,
+        controller.cycle_table(),
+        spec.scenario.q_m_vph_per_lane,
+        spec.scenario.params.capacity_inner_vph,
+    )
     return {
         **controller.summary(),
+        "rho_planned": spec.scenario.params.rho,
+        "rho_realised": rho,
         "expected_cycles": spec.scenario.q_r_vph * spec.duration_s / 3600.0 / controller.plan.n,
     }
 

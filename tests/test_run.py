@@ -1,6 +1,7 @@
 """Short base-case simulations through libsumo: conservation, safety, measurement, determinism."""
 
 import json
+import math
 
 import pandas as pd
 import pytest
@@ -139,3 +140,19 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
     assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_realised_rho_counts_changes_on_the_control_segment_while_cycles_run():
+    from comc_sumo.measure import realised_rho
+
+    changes = pd.DataFrame(
+        {
+            "time_from_s": [100.0, 100.0, 110.0, 300.0],
+            "x_from_m": [1500.0, 800.0, 1900.0, 1500.0],  # 800 is upstream of SC = 1000
+            "n": [3.0, 5.0, 2.0, 7.0],  # 300 s is outside the cycle
+        }
+    )
+    cycles = pd.DataFrame({"t_request_s": [100.0], "t_end_s": [136.0], "d_m": [1000.0]})
+    # 5 changes in 30 s of cycle time (three whole 10 s bins) = 600 veh/h; C - q_m = 1000
+    assert realised_rho(changes, cycles, 2079.0, 3079.0) == pytest.approx(0.6)
+    assert math.isnan(realised_rho(changes.iloc[:0], cycles, 2079.0, 3079.0))
