@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from comc_sumo import measure, site
+from comc_sumo import site
 from comc_sumo.demand import MAINLINE, Arrival, write_routes
 from comc_sumo.session import SumoConfig, SumoSession
 from comc_sumo.vehicles import VehicleType
@@ -39,12 +39,10 @@ def platoon_headways(
     vtype = vehicle
     arrivals = [Arrival(f"p.{k}", MAINLINE, 0, 0.1 * k) for k in range(n_vehicles)]
     routes = write_routes(arrivals, vtype, work_dir / "platoon.rou.xml")
-    detectors = work_dir / "detectors.add.xml"
-    detectors.write_text(measure.detectors_xml(600.0), encoding="utf-8")
     cfg = SumoConfig(
         net_file=site.NET_FILE,
         route_file=routes,
-        additional_files=(detectors,),
+        additional_files=(),  # no measurement: the headways are read directly
         end_s=600.0,
         step_length_s=step_length_s,
     ).write(work_dir / "platoon.sumocfg")

@@ -226,7 +226,7 @@ class CoMCController:
         self.trace: list[tuple] = []
         self._next_queue_check = 0.0
         self._next_trace = 0.0
-        self._halt_since: dict[str, float] = {}
+        self._head_since: tuple[str, float] | None = None  # queue head and when it was first seen
         self._registered: dict[str, float] = {}  # vehicle -> when it joined the queue
         self._released: set[str] = set()  # released once: never queued again
         # Every ramp vehicle gets a stop at the WP and the queue forms behind the first one.
@@ -338,13 +338,12 @@ class CoMCController:
         if self.cfg.plan_mode == "adaptive" and len(queue) >= 1:
             self._replan(t)
         if not queue:
-            self._halt_since.clear()
+            self._head_since = None
             return
         head = queue[0][0]
-        since = self._halt_since.setdefault(head, t)
-        for veh in list(self._halt_since):
-            if veh != head:
-                del self._halt_since[veh]
+        if self._head_since is None or self._head_since[0] != head:
+            self._head_since = (head, t)
+        since = self._head_since[1]
         n_wanted = self.n
         if len(queue) < self.n:
             starving = t - since > self.cfg.max_wait_factor * self.n / self.lam_vps
@@ -369,10 +368,9 @@ class CoMCController:
         for s in site.sections_overlapping(lo, hi):
             if s.x1 > site.MP_X:
                 continue
-            for veh in self.sim.lane_vehicles(s.lane_id(s.outer_lane)):
-                st = self.sim.state(veh)
-                if st is not None:
-                    out.append((veh, s.x0 + st.pos_m))
+            out += [
+                (veh, s.x0 + st.pos_m) for veh, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+            ]
         out.sort(key=lambda vx: -vx[1])
         return out
 
@@ -625,9 +623,8 @@ class CoMCController:
         """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
         best = None
         for s in site.sections_overlapping(x - range_m, x):
-            for other in self.sim.lane_vehicles(s.lane_id(s.outer_lane)):
-                st = self.sim.state(other)
-                if other == veh or st is None:
+            for other, st in self.sim.lane_states(s.lane_id(s.outer_lane)):
+                if other == veh:
                     continue
                 x_o = s.x0 + st.pos_m
                 if x_o < x and (best is None or x_o > best[1]):

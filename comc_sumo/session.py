@@ -85,9 +85,10 @@ class SumoConfig:
                 "    <input>",
                 opt("net-file", self.net_file),
                 opt("route-files", self.route_file),
-                opt(
-                    "additional-files",
-                    ",".join(rel(p) for p in self.additional_files),
+                *(
+                    [opt("additional-files", ",".join(rel(p) for p in self.additional_files))]
+                    if self.additional_files
+                    else []
                 ),
                 "    </input>",
                 "    <time>",
