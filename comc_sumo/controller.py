@@ -65,6 +65,7 @@ from comc_sumo.trajectory import (
     speed_change_distance_m,
     tracking_speed,
 )
+from comc_sumo.vehicles import HUMAN_TYPE_ID, HUMAN_VCLASS
 
 RAMP_LANE = f"{site.RAMP_EDGE}_0"
 PLAN_MODES = ("fixed", "adaptive")
@@ -80,6 +81,7 @@ class Simulator(Protocol):
     @property
     def time_s(self) -> float: ...
     def departed(self) -> tuple[str, ...]: ...
+    def vehicle_type(self, veh: str) -> str: ...
     def watch(self, veh: str) -> None: ...
     def unwatch(self, veh: str) -> None: ...
     def watched(self) -> dict[str, VehicleState]: ...
@@ -120,6 +122,12 @@ class ControllerConfig:
     appointment_margin_s: float = 0.3
     queue_check_every_s: float = 0.5
     max_wait_factor: float = 3.0
+    # mixed traffic: a run of CAVs that a human-driven vehicle has closed behind is platooned
+    # only if it has at least this many vehicles; shorter runs drive on by themselves
+    min_platoon: int = 3
+    # a queue head held this long while a cycle could not be appointed for it drives on
+    # uncontrolled (below SUMO's 300 s time-to-teleport); plain CAV runs never get here
+    max_hold_s: float = 180.0
     demand_end_s: float = math.inf
     cycle_timeout_s: float = 120.0  # beyond d / v_C
     # online re-planning (issue 7): "fixed" keeps the plan of the scenario's demand (the
@@ -235,6 +243,10 @@ class CoMCController:
         # 7200 s CoMC runs, against none in 60 without slots; W99 does not brake for a
         # stopped leader inside CC0.)
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
+        self._human: set[str] = set()  # human-driven vehicles: never commanded
+        self.blocked_requests = 0  # platoons started short because a human driver queued behind
+        self.short_runs_let_go = 0  # CAVs in runs shorter than min_platoon, not controlled
+        self.given_up = 0  # CAVs let go after max_hold_s without a facilitating vehicle
 
     # -- the plan in use ------------------------------------------------------------------
     def _reachable(self, plan: Plan) -> bool:
@@ -288,7 +300,9 @@ class CoMCController:
         if self.cfg.plan_mode == "adaptive":
             self._count(t)
         for veh in self.sim.departed():
-            if veh.startswith("r."):
+            if self.sim.vehicle_type(veh) == HUMAN_TYPE_ID:
+                self._human.add(veh)  # drives by itself: no stop at the WP, no commands
+            elif veh.startswith("r."):
                 if self.flushed:
                     self.flushed += 1  # the controller has stood down; drive on
                 else:
@@ -297,9 +311,9 @@ class CoMCController:
             # registration runs during cycles too, so a queue that moves up after a release
             # is still counted and the next request can follow the previous cycle at once
             self._next_queue_check = t + self.cfg.queue_check_every_s
-            queue = self._waiting()
+            queue, blocked = self._waiting()
             if self.cycle is None:
-                self._maybe_request(t, queue)
+                self._maybe_request(t, queue, blocked)
         if self.cycle is not None:
             self._advance(t, self.sim.watched())
 
@@ -309,14 +323,17 @@ class CoMCController:
             self._end_cycle(self.cycle, "aborted", "end of run", self.sim.time_s)
 
     # -- request and appointment -----------------------------------------------------------
-    def _waiting(self) -> list[tuple[str, VehicleState]]:
-        """The registered vehicles in order from the WP back: the queue that may be released.
+    def _waiting(self) -> tuple[list[tuple[str, VehicleState]], bool]:
+        """The registered vehicles in order from the WP back: the queue that may be released,
+        and whether it is blocked (a human-driven vehicle behind it: nobody else can join).
 
         A ramp vehicle registers when it first slows to a crawl (< 1 m/s) behind the WP, i.e.
         when it has joined the queue, and stays registered while the queue moves up after a
         release; the ramp has one lane, so the order by position is the order of arrival.
         (W99 queues compact slowly: a follower that comes within CC0 of a stopped leader
         coasts on at a few dm/s, so "speed exactly 0" would miss most of the queue.)
+        Human-driven vehicles are never stopped at the WP; one that comes up behind the
+        queue waits behind it (the ramp has one lane) and ends it.
         """
         on_ramp = [
             (veh, st)
@@ -324,17 +341,34 @@ class CoMCController:
             if st.pos_m <= self.cfg.wp_pos_m + 1
         ]
         on_ramp.sort(key=lambda vs: -vs[1].pos_m)
-        queue = []
+        claimed = set(self.cycle.queue) if self.cycle is not None else set()
+        queue, approaching, blocked = [], [], False
         for veh, st in on_ramp:  # the queue is the registered prefix, without holes
             if veh in self._released:
                 continue  # released by an aborted cycle and driving on by itself
-            if veh not in self._registered and st.speed_mps >= QUEUE_SPEED_MPS:
+            if veh in self._human:
+                blocked = True
                 break
-            self._registered.setdefault(veh, self.sim.time_s)
-            queue.append((veh, st))
-        return queue
+            if not approaching and (veh in self._registered or st.speed_mps < QUEUE_SPEED_MPS):
+                self._registered.setdefault(veh, self.sim.time_s)
+                queue.append((veh, st))
+            else:
+                approaching.append(veh)
+        if blocked:
+            # the run of CAVs ahead of the human driver is complete: too short to be worth a
+            # cycle, it drives on by itself (a CAV still approaching never stops)
+            run = [v for v, _ in queue if v not in claimed] + approaching
+            if 0 < len(run) < self.cfg.min_platoon:
+                for veh in run:
+                    self._let_go(veh)
+                self.short_runs_let_go += len(run)
+                queue = [(v, st) for v, st in queue if v in claimed]
+                return queue, False
+        return queue, blocked and not approaching
 
-    def _maybe_request(self, t: float, queue: list[tuple[str, VehicleState]]) -> None:
+    def _maybe_request(
+        self, t: float, queue: list[tuple[str, VehicleState]], blocked: bool = False
+    ) -> None:
         if self.cfg.plan_mode == "adaptive" and len(queue) >= 1:
             self._replan(t)
         if not queue:
@@ -347,12 +381,27 @@ class CoMCController:
         n_wanted = self.n
         if len(queue) < self.n:
             starving = t - since > self.cfg.max_wait_factor * self.n / self.lam_vps
-            if not (t >= self.cfg.demand_end_s or starving):
+            if not (t >= self.cfg.demand_end_s or starving or blocked):
                 return
             n_wanted = len(queue)
         appointed = self._appoint(t, queue[:n_wanted])
+        if appointed and n_wanted < self.n and blocked:
+            self.blocked_requests += 1
+        if not appointed and t - since > self.cfg.max_hold_s:
+            # no facilitating vehicle qualifies (in mixed traffic the outer lane may run
+            # below v_C): nobody is held longer than this, the queue drives on by itself
+            for veh, _ in queue:
+                self._let_go(veh)
+            self.given_up += len(queue)
+            self._head_since = None
+            return
         if not appointed and t >= self.cfg.demand_end_s and not self._candidates():
             self._flush(queue)
+
+    def _let_go(self, veh: str) -> None:
+        """A registered or approaching ramp CAV leaves control for good before any cycle."""
+        self.sim.cancel_stop(veh)
+        self._released.add(veh)
 
     def _flush(self, queue: list[tuple[str, VehicleState]]) -> None:
         """After the demand: no mainline vehicle is left to facilitate, so the waiting ramp
@@ -362,14 +411,16 @@ class CoMCController:
         self.flushed = max(1, len(queue))
 
     def _candidates(self) -> list[tuple[str, float]]:
-        """Outer-lane vehicles near SC as (id, x), downstream first."""
+        """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
         lo, hi = self.sc_x - 400.0, self.sc_x + 400.0
         out = []
         for s in site.sections_overlapping(lo, hi):
             if s.x1 > site.MP_X:
                 continue
             out += [
-                (veh, s.x0 + st.pos_m) for veh, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+                (veh, s.x0 + st.pos_m)
+                for veh, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+                if veh not in self._human
             ]
         out.sort(key=lambda vx: -vx[1])
         return out
@@ -442,12 +493,15 @@ class CoMCController:
         return tuple(out)
 
     def _ban(self, t: float) -> dict[str, tuple[str, ...]]:
-        """No inner -> outer changes on every section overlapping SC..EM; returns originals."""
+        """No inner -> outer changes on every section overlapping SC..EM; returns originals.
+
+        The ban is a command to CAVs: human drivers (vClass private) may still change."""
         banned = {}
+        allowed = (*site.BANNED_CHANGE_CLASSES, HUMAN_VCLASS)
         for s in site.sections_overlapping(self.sc_x, site.EM_X):
             lane = s.lane_id(s.inner_lane)
             banned[lane] = self.sim.change_permissions(lane, -1)
-            self.sim.set_change_permissions(lane, site.BANNED_CHANGE_CLASSES, -1)
+            self.sim.set_change_permissions(lane, allowed, -1)
         return banned
 
     # -- a running cycle --------------------------------------------------------------------
@@ -774,6 +828,10 @@ class CoMCController:
             "n": self.plan.n,
             "wp_to_mp_m": self.cfg.wp_to_mp_m,
             "flushed_after_demand": self.flushed,
+            "blocked_requests": self.blocked_requests,
+            "short_runs_let_go": self.short_runs_let_go,
+            "given_up_after_max_hold": self.given_up,
+            "human_vehicles_seen": len(self._human),
             "plan_mode": self.cfg.plan_mode,
             "plan_changes": sum(r["action"] == "changed" for r in self.plan_log),
             "plan_fallbacks": sum(r["action"] == "fallback" for r in self.plan_log),

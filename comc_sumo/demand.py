@@ -5,18 +5,25 @@ and lane 1 (inner) at q_m veh/h each, the ramp at q_r veh/h. The three streams c
 ``numpy.random.SeedSequence(seed)`` spawned into three children, so a seed fixes every
 arrival, the base and the CoMC run of a seed see exactly the same vehicles, and changing one
 source's flow does not reshuffle the others.
+
+In mixed traffic (issue 7) a fourth child decides who drives: arrival i (in departure order) is
+a CAV when u_i < p for uniform u_i, p the CAV penetration. The u_i do not depend on p, so at
+one seed the human-driven vehicles at p = 0.75 are among those at p = 0.5 and the arrivals
+themselves are the same at every p: a penetration sweep changes only who drives.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import gzip
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from comc_sumo.errors import ParameterError
 from comc_sumo.site import MAINLINE_ROUTE, RAMP_ROUTE
-from comc_sumo.vehicles import CAV_TYPE_ID, VehicleType
+from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_DEFAULT, HUMAN_TYPE_ID, VehicleType
 
 MAINLINE, RAMP = "mainline", "ramp"
 
@@ -29,6 +36,11 @@ class Arrival:
     path: str  # MAINLINE or RAMP
     lane: int
     depart_s: float
+    cav: bool = True  # False: human-driven (mixed traffic)
+
+    @property
+    def vtype_id(self) -> str:
+        return CAV_TYPE_ID if self.cav else HUMAN_TYPE_ID
 
 
 def poisson_arrivals(rate_vph: float, duration_s: float, rng: np.random.Generator) -> np.ndarray:
@@ -45,14 +57,20 @@ def poisson_arrivals(rate_vph: float, duration_s: float, rng: np.random.Generato
 DemandProfile = tuple[tuple[float, float, float], ...]  # (from_s, q_m veh/h/lane, q_r veh/h)
 
 
-def make_arrivals(profile: DemandProfile, duration_s: float, seed: int) -> list[Arrival]:
+def make_arrivals(
+    profile: DemandProfile, duration_s: float, seed: int, cav_penetration: float = 1.0
+) -> list[Arrival]:
     """All arrivals of a run, sorted by departure time.
 
     ``profile`` is piecewise constant: each row (from_s, q_m, q_r) holds from its start to the
     next row's (the first starts at 0). Within a piece the streams are Poisson at its rates,
     drawn piece after piece from the same three generators, so a constant demand is one piece.
+    ``cav_penetration`` in [0, 1]: the share of CAVs, drawn per vehicle (module docstring).
     """
-    lane0, lane1, ramp = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+    if not (0.0 <= cav_penetration <= 1.0):
+        raise ParameterError(f"cav_penetration = {cav_penetration!r} must be in [0, 1]")
+    children = np.random.SeedSequence(seed).spawn(4)  # the first three as before mixed traffic
+    lane0, lane1, ramp, driver = (np.random.default_rng(s) for s in children)
     ends = [row[0] for row in profile[1:]] + [duration_s]
     pieces = [
         (start, min(end, duration_s), q_m, q_r)
@@ -68,11 +86,24 @@ def make_arrivals(profile: DemandProfile, duration_s: float, seed: int) -> list[
     times = [a + t for a, b, _, q_r in pieces for t in poisson_arrivals(q_r, b - a, ramp)]
     arrivals += [Arrival(f"r.{k}", RAMP, 0, round(float(t), 3)) for k, t in enumerate(times)]
     arrivals.sort(key=lambda a: (a.depart_s, a.veh_id))
+    if cav_penetration < 1.0:
+        u = driver.random(len(arrivals))
+        arrivals = [
+            dataclasses.replace(a, cav=bool(ui < cav_penetration))
+            for a, ui in zip(arrivals, u, strict=True)
+        ]
     return arrivals
 
 
-def write_routes(arrivals: list[Arrival], vtype: VehicleType, path: Path) -> Path:
+def write_routes(
+    arrivals: list[Arrival],
+    vtype: VehicleType,
+    path: Path,
+    human: VehicleType = HUMAN_DEFAULT,
+) -> Path:
     """The route file (gzip if the name ends in .gz). Departures are written to 1 ms.
+
+    ``vtype`` is the CAV, ``human`` the human-driven type, written only if some arrival is one.
 
     ``departSpeed="desired"``: with W99, ``"max"`` inserted vehicles at a crawl and built a
     permanent entry queue (sumo-notes). A vehicle that cannot be inserted safely at its time
@@ -82,11 +113,12 @@ def write_routes(arrivals: list[Arrival], vtype: VehicleType, path: Path) -> Pat
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<routes>",
         "    " + vtype.to_xml(),
+        *(["    " + human.to_xml(HUMAN_TYPE_ID)] if not all(a.cav for a in arrivals) else []),
         f'    <route id="{MAINLINE}" edges="{" ".join(MAINLINE_ROUTE)}"/>',
         f'    <route id="{RAMP}" edges="{" ".join(RAMP_ROUTE)}"/>',
     ]
     lines += [
-        f'    <vehicle id="{a.veh_id}" type="{CAV_TYPE_ID}" route="{a.path}" '
+        f'    <vehicle id="{a.veh_id}" type="{a.vtype_id}" route="{a.path}" '
         f'depart="{a.depart_s:.3f}" departLane="{a.lane}" departSpeed="desired" departPos="base"/>'
         for a in arrivals
     ]

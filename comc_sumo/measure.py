@@ -164,6 +164,7 @@ def per_vehicle_table(
             "path": [a.path for a in arrivals],
             "depart_lane": [a.lane for a in arrivals],
             "depart_scheduled_s": [a.depart_s for a in arrivals],
+            "vType": [a.vtype_id for a in arrivals],  # tripinfo's name for it
         }
     ).set_index("id")
     df = df.join(tripinfo[["depart", "departDelay", "arrival"]]).join(crossings)
@@ -197,6 +198,11 @@ def travel_time_summary(vehicles: pd.DataFrame) -> dict[str, float | int]:
     out["loaded"] = len(vehicles)
     for status in STATUSES[1:]:
         out[status] = int(counts.get(status, 0))
+    if "vType" in m and m["vType"].nunique() > 1:  # mixed traffic: each driver class apart
+        for vtype, part in m.groupby("vType"):
+            for label, path in (("mainline", MAINLINE), ("ramp", RAMP)):
+                out[f"{label}_delay_{vtype}_s"] = _mean(part.loc[part["path"] == path, "delay_s"])
+            out[f"all_delay_{vtype}_s"] = _mean(part["delay_s"])
     out["mean_depart_delay_s"] = _mean(vehicles["departDelay"])
     out["max_depart_delay_s"] = float(vehicles["departDelay"].max()) if len(vehicles) else math.nan
     return out

@@ -103,8 +103,8 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
             f"network {site.NET_FILE} is missing: rebuild it with python -m comc_sumo.site"
         )
     s = spec.scenario
-    arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed)
-    routes = write_routes(arrivals, s.vehicle, folder / "routes.rou.xml.gz")
+    arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration)
+    routes = write_routes(arrivals, s.vehicle, folder / "routes.rou.xml.gz", human=s.human)
     detectors = folder / "detectors.add.xml"
     detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")
     config = SumoConfig(
@@ -186,6 +186,8 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
         collisions.to_csv(tmp / "collisions.csv", index=False)
         summary = {
             "scenario": spec.scenario.name,
+            "scenario_family": spec.scenario.family,
+            "cav_penetration": spec.scenario.cav_penetration,
             "case": spec.label,
             "seed": spec.seed,
             "duration_s": spec.duration_s,
@@ -201,6 +203,7 @@ def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) ->
             "sumo_version": sumo_version(),
             "package_version": package_version(),
             "vehicle": dataclasses.asdict(spec.scenario.vehicle),
+            "human_vehicle": dataclasses.asdict(spec.scenario.human),
             "scenario_file": str(spec.scenario.source) if spec.scenario.source else None,
             "scenario_toml": (
                 spec.scenario.source.read_text(encoding="utf-8") if spec.scenario.source else None
@@ -466,11 +469,58 @@ def build_parser() -> OneLineParser:
         help="CoMC plan: fixed for the scenario's demand (default, the study's) or adaptive",
     )
     p.add_argument(
+        "--penetration",
+        metavar="P[,P...]",
+        help="sweep: CAV penetration(s) in [0, 1], e.g. 1,0.75,0.5,0.25 (default: the scenario's)",
+    )
+    p.add_argument(
+        "--rho",
+        metavar="R[,R...]",
+        help="sweep: rho the CoMC plan is computed with, e.g. 0.2,0.5,0.8 (default: scenario's)",
+    )
+    p.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
         help="run on an existing Dask cluster instead of local processes",
     )
     return p
+
+
+def sweep_variants(
+    scenarios: Sequence[Scenario],
+    cases: Sequence[str],
+    penetrations: Sequence[float | None] = (None,),
+    rhos: Sequence[float | None] = (None,),
+) -> list[tuple[Scenario, str]]:
+    """(scenario variant, case) pairs of a sweep, in run order.
+
+    Each penetration gets its own variant for both cases; rho changes only the CoMC plan, so
+    the base case runs once per penetration and is shared by every rho.
+    """
+    out = []
+    for s in scenarios:
+        for p in penetrations:
+            at_p = s.variant(cav_penetration=p)
+            for c in cases:
+                if c == "base":
+                    out.append((at_p, c))
+                else:
+                    out += [(at_p.variant(rho=r), c) for r in rhos]
+    return out
+
+
+def _number_list(text: str | None, flag: str, lo: float, hi: float) -> list[float | None]:
+    """A comma-separated list of numbers in [lo, hi]; [None] (keep the scenario's) if absent."""
+    if text is None:
+        return [None]
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"{flag} {text!r} must be comma-separated numbers") from None
+    bad = [v for v in values if not lo <= v <= hi]
+    if not values or bad:
+        raise UsageError(f"{flag} {text!r}: give numbers in [{lo:g}, {hi:g}]")
+    return list(dict.fromkeys(values))
 
 
 def _seeds(args, scenario: Scenario) -> list[int]:
@@ -501,9 +551,11 @@ def _main(argv: Sequence[str] | None) -> int:
         raise UsageError(f"--duration {args.duration:g} must be > 0 s")
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers} must be >= 1")
-    scenarios = load_scenarios(args.scenario)
-    if "comc" in cases:
-        for s in scenarios:
+    pens = _number_list(args.penetration, "--penetration", 0.0, 1.0)
+    rhos = _number_list(args.rho, "--rho", 0.0, 1.0)
+    variants = sweep_variants(load_scenarios(args.scenario), cases, pens, rhos)
+    for s, c in variants:
+        if c == "comc":
             comc_plan(s)  # refuse an infeasible demand before any run starts
     specs = [
         RunSpec(
@@ -515,8 +567,7 @@ def _main(argv: Sequence[str] | None) -> int:
             drain_s=args.drain,
             plan_mode=args.plan,
         )
-        for s in scenarios
-        for c in cases
+        for s, c in variants
         for k in _seeds(args, s)
     ]
     _check_writable(args.out)

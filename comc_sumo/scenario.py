@@ -15,12 +15,15 @@ File layout (see ``scenarios/1A.toml``)::
     q_r_vph = 300                    # ramp volume
     [params]                         # optional overrides of ModelParams (rho, w_m, ...)
     [vehicle]                        # optional overrides of the CAV type (cc2_m, speed_dev, ...)
+    cav_penetration = 1.0            # optional: share of CAVs; the rest are human-driven
+    [human]                          # optional overrides of the human-driven type
     [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
     [reference.base] / [reference.comc]  # optional: the study's results, spec section 4
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,7 +34,7 @@ from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.params import ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import PlanResult, solve_plan
-from comc_sumo.vehicles import VehicleType
+from comc_sumo.vehicles import HUMAN_DEFAULT, VehicleType
 
 _TOP_KEYS = {
     "name",
@@ -41,6 +44,8 @@ _TOP_KEYS = {
     "demand",
     "params",
     "vehicle",
+    "cav_penetration",
+    "human",
     "reference",
 }
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph", "profile"}
@@ -82,16 +87,50 @@ class Scenario:
     seeds: tuple[int, ...] = tuple(range(1, 11))
     params: ModelParams = field(default_factory=ModelParams)
     vehicle: VehicleType = field(default_factory=VehicleType)
+    # mixed traffic (issue 7): the share of CAVs; the others drive as ``human``
+    cav_penetration: float = 1.0
+    human: VehicleType = HUMAN_DEFAULT
     description: str = ""
     reference_plan: ReferencePlan | None = None
     # case ("base" | "comc") -> measure -> value; the study's VISSIM results
     reference_results: Mapping[str, Mapping[str, float]] = field(default_factory=dict, hash=False)
     source: Path | None = None
+    # the scenario a sweep variant was derived from (its own name if it is not a variant)
+    family: str = ""
 
     def __post_init__(self) -> None:
         if not self.demand_profile:
             constant = ((0.0, self.q_m_vph_per_lane, self.q_r_vph),)
             object.__setattr__(self, "demand_profile", constant)
+        if not self.family:
+            object.__setattr__(self, "family", self.name)
+        if not (is_number(self.cav_penetration) and 0 <= self.cav_penetration <= 1):
+            raise ScenarioError(
+                f"{self.name}: cav_penetration = {self.cav_penetration!r} must be in [0, 1]"
+            )
+
+    def variant(
+        self, *, cav_penetration: float | None = None, rho: float | None = None
+    ) -> Scenario:
+        """The scenario at another CAV penetration and/or planned rho, for sweeps.
+
+        Its name says what changed (``2C-cav50``, ``2C-rho0.2``) so that its runs get folders
+        of their own; ``family`` keeps the original name for the sweep tables.
+        """
+        changes: dict[str, Any] = {}
+        name = self.name
+        if cav_penetration is not None and cav_penetration != self.cav_penetration:
+            changes["cav_penetration"] = cav_penetration
+            name += f"-cav{round(100 * cav_penetration)}"
+        if rho is not None and rho != self.params.rho:
+            try:
+                changes["params"] = self.params.replace(rho=rho)
+            except ComcError as exc:
+                raise ScenarioError(f"{self.name}: {exc}") from None
+            name += f"-rho{rho:g}"
+        if not changes:
+            return self
+        return dataclasses.replace(self, name=name, family=self.family, **changes)
 
     def plan(self, **overrides: float | None) -> PlanResult:
         """The CoMC plan of this demand with the scenario's parameters (and overrides)."""
@@ -184,6 +223,14 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     except ComcError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
 
+    try:
+        human = HUMAN_DEFAULT.replace(**_table(data, "human", where))
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: {str(exc).replace('vehicle.', 'human.')}") from None
+    penetration = data.get("cav_penetration", 1.0)
+    if not (is_number(penetration) and 0 <= penetration <= 1):
+        raise fail("cav_penetration", penetration, "must be a number in [0, 1]")
+
     reference = _table(data, "reference", where)
     _no_unknown(reference, {"plan", *REFERENCE_CASES}, "reference.", where)
     ref_plan = None
@@ -216,6 +263,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         seeds=tuple(seeds),
         params=params,
         vehicle=vehicle,
+        cav_penetration=float(penetration),
+        human=human,
         description=str(data.get("description", "")),
         reference_plan=ref_plan,
         reference_results=ref_results,

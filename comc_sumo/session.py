@@ -249,6 +249,9 @@ class LibsumoSimulator:
         """Vehicles inserted in the last step."""
         return tuple(self._lib.simulation.getDepartedIDList())
 
+    def vehicle_type(self, veh: str) -> str:
+        return self._veh.getTypeID(veh)
+
     def watch(self, veh: str) -> None:
         self._veh.subscribe(veh, self._vars)
 

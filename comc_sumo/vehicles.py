@@ -1,6 +1,7 @@
-"""The vehicle type: one CAV with SUMO's Wiedemann 99 car-following (spec 4, sumo-notes).
+"""The vehicle types: the CAV and, in mixed traffic (issue 7), the human-driven vehicle (HDV).
 
-Every parameter we set, and why:
+Both use SUMO's Wiedemann 99 car-following (spec 4, sumo-notes). Every CAV parameter we set,
+and why:
 
 * ``carFollowModel="W99"``, ``minGap=1.5`` (CC0: SUMO's W99 has no cc0, the standstill
   distance is minGap), ``cc1=0.9`` s (CC1, the headway time), ``length=4.37`` m: the spec's
@@ -18,6 +19,18 @@ Every parameter we set, and why:
   gain, keep-right). Nothing is tuned.
 * accel / decel: W99 uses cc8 (3.5 m/s^2 from standstill) and cc9 (1.5 m/s^2 at 80 km/h) in
   place of accel; ``decel=4.5`` and ``emergencyDecel=9`` are SUMO's passenger-car defaults.
+
+The HDV (:data:`HUMAN_DEFAULT`) is the same car driven by a person: SUMO's default Krauss
+model with its driver imperfection ``sigma=0.5`` (SUMO's default: the driver randomly fails to
+reach the speed it could drive, so following distances and speeds fluctuate), reaction time
+``tau=1`` s (SUMO's default), and ``speedDev=0.1`` (desired speeds spread +-10 % around the
+limit, one draw per driver). Why not W99 with its human thresholds (cc2 = 4 m): in the WP queue
+a W99 CAV behind a stopped W99 HDV closed in to within W99's collision distance (2 of 3 mixed
+runs of 1800 s at 2C, 2026-12-13); Krauss's safe speed keeps such queues collision-free.
+``vClass="private"`` has SUMO's passenger defaults in every attribute (checked on SUMO 1.28)
+and exists only so that lane permissions can tell the two apart: the controller's dynamic
+lane-change ban is a command to CAVs, not a sign, so it lists ``private`` among the classes
+still allowed to change; the static ban of the network (a solid line) binds both.
 """
 
 from __future__ import annotations
@@ -30,11 +43,16 @@ from comc_sumo.errors import ParameterError
 from comc_sumo.params import checked_replace, is_number
 
 CAV_TYPE_ID = "cav"
+HUMAN_TYPE_ID = "hdv"
+HUMAN_VCLASS = "private"
+_VCLASSES = ("passenger", HUMAN_VCLASS)
+_CAR_FOLLOW_MODELS = ("W99", "Krauss")
+_TEXT_FIELDS = ("v_class", "car_follow_model")
 
 
 @dataclass(frozen=True)
 class VehicleType:
-    """SUMO vType attributes of the CAV (see the module docstring for the reasons)."""
+    """SUMO vType attributes of a vehicle: by default the CAV (module docstring: why)."""
 
     length_m: float = 4.37
     min_gap_m: float = 1.5  # W99 CC0
@@ -44,11 +62,22 @@ class VehicleType:
     speed_factor: float = 1.0
     decel_mps2: float = 4.5
     emergency_decel_mps2: float = 9.0
+    v_class: str = "passenger"
+    # "Krauss" (SUMO's default model) uses sigma, its driver imperfection, in place of cc1/cc2
+    car_follow_model: str = "W99"
+    sigma: float = 0.5
 
     def __post_init__(self) -> None:
+        for name, allowed in (("v_class", _VCLASSES), ("car_follow_model", _CAR_FOLLOW_MODELS)):
+            if getattr(self, name) not in allowed:
+                raise ParameterError(
+                    f"vehicle.{name} = {getattr(self, name)!r}: give one of {', '.join(allowed)}"
+                )
         for f in dataclasses.fields(self):
+            if f.name in _TEXT_FIELDS:
+                continue
             value = getattr(self, f.name)
-            may_be_zero = f.name in ("cc2_m", "speed_dev", "min_gap_m")
+            may_be_zero = f.name in ("cc2_m", "speed_dev", "min_gap_m", "sigma")
             if not (is_number(value) and (value >= 0 if may_be_zero else value > 0)):
                 raise ParameterError(f"vehicle.{f.name} = {value!r} is out of range")
 
@@ -57,10 +86,21 @@ class VehicleType:
         return checked_replace(self, "vehicle", changes)
 
     def to_xml(self, type_id: str = CAV_TYPE_ID) -> str:
-        return (
-            f'<vType id="{type_id}" vClass="passenger" carFollowModel="W99" '
-            f'laneChangeModel="LC2013" length="{self.length_m}" minGap="{self.min_gap_m}" '
-            f'cc1="{self.cc1_s}" cc2="{self.cc2_m}" speedFactor="{self.speed_factor}" '
-            f'speedDev="{self.speed_dev}" decel="{self.decel_mps2}" '
-            f'emergencyDecel="{self.emergency_decel_mps2}"/>'
+        model = (
+            f'cc1="{self.cc1_s}" cc2="{self.cc2_m}"'
+            if self.car_follow_model == "W99"
+            else f'sigma="{self.sigma}"'
         )
+        return (
+            f'<vType id="{type_id}" vClass="{self.v_class}" '
+            f'carFollowModel="{self.car_follow_model}" laneChangeModel="LC2013" '
+            f'length="{self.length_m}" minGap="{self.min_gap_m}" {model} '
+            f'speedFactor="{self.speed_factor}" speedDev="{self.speed_dev}" '
+            f'decel="{self.decel_mps2}" emergencyDecel="{self.emergency_decel_mps2}"/>'
+        )
+
+
+# the human driver: Krauss with SUMO's driver imperfection, 10 % desired-speed spread
+HUMAN_DEFAULT = VehicleType(
+    speed_dev=0.1, v_class=HUMAN_VCLASS, car_follow_model="Krauss", sigma=0.5
+)
