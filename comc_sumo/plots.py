@@ -195,3 +195,40 @@ def plot_delay_changes(table: pd.DataFrame, path: Path) -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def plot_delay_vs_penetration(table: pd.DataFrame, path: Path) -> Path:
+    """Mean delay of every vehicle, base and CoMC, and its change, against CAV penetration.
+
+    ``table`` is report.sweep_table's output. Per scenario family: the base (dashed, the same
+    for every rho) and one CoMC line per planned rho; a rho run at one penetration only is
+    a lone marker.
+    """
+    fig, (ax_abs, ax_pct) = plt.subplots(1, 2, figsize=(10.0, 4.2), dpi=120)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (family, rows) in enumerate(table.groupby("scenario_family")):
+        color = colors[i % len(colors)]
+        base = rows.drop_duplicates("cav_penetration").sort_values("cav_penetration")
+        x = base["cav_penetration"]
+        ax_abs.plot(x, base["base_all_delay_s"], "--s", color=color, label=f"{family} base")
+        for j, (rho, part) in enumerate(rows.groupby("rho_planned")):
+            part = part.sort_values("cav_penetration")
+            style = "-o" if len(part) > 1 else ("^", "v", "D", "x")[j % 4]
+            label = f"{family} CoMC, rho {rho:g} in the plan"
+            x = part["cav_penetration"]
+            ax_abs.plot(x, part["comc_all_delay_s"], style, color=color, ms=6, label=label)
+            ax_pct.plot(x, part["all_delay_s_change_pct"], style, color=color, ms=6)
+    ax_abs.set_ylabel("mean delay, all vehicles [s]")
+    ax_pct.set_ylabel("change of mean delay, CoMC vs base [%]")
+    ax_pct.axhline(0, color="k", lw=0.8)
+    for ax in (ax_abs, ax_pct):
+        ax.set_xlabel("CAV penetration (the rest are human-driven)")
+        ax.invert_xaxis()
+        ax.grid(True, alpha=0.3)
+    ax_abs.legend(fontsize=7)
+    fig.suptitle("CoMC in mixed traffic (mean over seeds)", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

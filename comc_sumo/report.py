@@ -192,6 +192,96 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
     return pd.DataFrame([{"scenario": scenario, "members": len(parts), **parts.mean().to_dict()}])
 
 
+SWEEP_DELAYS = ("all_delay_s", "mainline_delay_s", "ramp_delay_s")
+SWEEP_PER_RUN = (
+    "collisions",
+    "teleports",
+    "platoon_vehicles",
+    "short_runs_let_go",
+    "given_up_after_max_hold",
+    "rho_realised",
+    "ramp_delay_cav_s",
+    "ramp_delay_hdv_s",
+)
+
+
+def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """CoMC against base over CAV penetration and planned rho (issue 7), mean over seeds.
+
+    One row per (scenario family, penetration, planned rho) of the CoMC runs, beside the base
+    runs of the same family and penetration (the base does not depend on rho); the change is
+    CoMC minus base in % of base. Runs made before mixed traffic count as penetration 1.
+    """
+    runs = runs.copy()
+    for col, default in (("scenario_family", runs["scenario"]), ("cav_penetration", 1.0)):
+        runs[col] = runs[col].fillna(default) if col in runs else default
+    key = ["scenario_family", "cav_penetration"]
+    base = runs[runs["case"] == "base"].groupby(key)[list(SWEEP_DELAYS)].mean()
+    comc = runs[runs["case"] == "comc"]
+    if comc.empty or base.empty:
+        return pd.DataFrame()
+    g = comc.groupby([*key, "rho_planned"])
+    table = g[list(SWEEP_DELAYS)].mean().add_prefix("comc_")
+    table.insert(0, "seeds", g.size())
+    for m in SWEEP_PER_RUN:
+        if m in comc:
+            table[f"{m}_per_run" if m in SAFETY else m] = g[m].mean()
+    table["merge_success_rate"] = g["merged_in_gap"].sum() / g["platoon_vehicles"].sum()
+    table = table.reset_index()
+    ref = table.set_index(key).index.map(lambda k: base.loc[k] if k in base.index else None)
+    for m in SWEEP_DELAYS:
+        table[f"base_{m}"] = [r[m] if r is not None else float("nan") for r in ref]
+        table[f"{m}_change_pct"] = 100.0 * (table[f"comc_{m}"] / table[f"base_{m}"] - 1.0)
+    return table.sort_values(
+        ["scenario_family", "rho_planned", "cav_penetration"], ascending=[True, True, False]
+    ).reset_index(drop=True)
+
+
+def sweep_markdown(table: pd.DataFrame) -> str:
+    """The README's sweep table: delays base -> CoMC and the change, per penetration and rho."""
+    head = (
+        "| scenario | CAV share | rho (plan) | seeds | all delay [s] base -> CoMC (change) "
+        "| mainline delay [s] | ramp delay [s] | ramp delay CAV / human [s] | collisions "
+        "| teleports | merged in the gap | CAVs let go / run | realised rho |"
+    )
+    lines = [head, "|" + "---|" * 13]
+
+    def change(r: pd.Series, m: str) -> str:
+        return f"{r[f'base_{m}']:.2f} -> {r[f'comc_{m}']:.2f} ({r[f'{m}_change_pct']:+.0f} %)"
+
+    for _, r in table.iterrows():
+        split = (
+            f"{r['ramp_delay_cav_s']:.1f} / {r['ramp_delay_hdv_s']:.1f}"
+            if pd.notna(r.get("ramp_delay_hdv_s"))
+            else "-"
+        )
+        let_go = r.get("short_runs_let_go", 0) + r.get("given_up_after_max_hold", 0)
+        lines.append(
+            f"| {r['scenario_family']} | {r['cav_penetration']:.2f} | {r['rho_planned']:.1f} "
+            f"| {r['seeds']} | {change(r, 'all_delay_s')} | {change(r, 'mainline_delay_s')} "
+            f"| {change(r, 'ramp_delay_s')} | {split} | {r['collisions_per_run'] * r['seeds']:.0f} "
+            f"| {r['teleports_per_run'] * r['seeds']:.0f} | {r['merge_success_rate']:.1%} "
+            f"| {let_go:.1f} | {r['rho_realised']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_sweep(out: Path, runs: pd.DataFrame) -> pd.DataFrame | None:
+    """sweep.csv, sweep.md and delay_vs_penetration.png when out holds a sweep."""
+    from comc_sumo.plots import plot_delay_vs_penetration
+
+    table = sweep_table(runs)
+    if table.empty:
+        return None
+    per_family = table.groupby("scenario_family")[["cav_penetration", "rho_planned"]].nunique()
+    if not (per_family > 1).any(axis=None):
+        return None  # no family varies: the study table says it all
+    table.to_csv(out / "sweep.csv", index=False)
+    (out / "sweep.md").write_text(sweep_markdown(table), encoding="utf-8")
+    plot_delay_vs_penetration(table, out / "delay_vs_penetration.png")
+    return table
+
+
 def write_report(out: Path) -> pd.DataFrame:
     """summary.csv, summary.md and speed_contours.png under out, from saved runs."""
     from comc_sumo.plots import plot_delay_changes, plot_speed_contours
@@ -216,6 +306,7 @@ def write_report(out: Path) -> pd.DataFrame:
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
     if {"base", "comc"} <= set(table["case"]):
         plot_delay_changes(table, out / "delay_changes.png")
+    write_sweep(out, runs)
     write_max_ramp_flow(out)
     return table
 

@@ -23,6 +23,7 @@ class RecordingSimulator:
         self.lc_mode = {}
         self.lc_params = {}
         self.permissions = {}
+        self.stops = {}  # veh -> "stop" | "cancel", the last stop command
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
@@ -59,10 +60,31 @@ class RecordingSimulator:
         self.permissions[(lane, direction)] = tuple(classes)
         self.inner.set_change_permissions(lane, classes, direction)
 
+    def stop_at(self, veh, edge, pos):
+        self.stops[veh] = "stop"
+        self.inner.stop_at(veh, edge, pos)
+
+    def cancel_stop(self, veh):
+        self.stops[veh] = "cancel"
+        self.inner.cancel_stop(veh)
+
+    def commanded(self):
+        """Every vehicle that got any command."""
+        return (
+            set(self.speed)
+            | set(self.speed_factor)
+            | set(self.accel)
+            | set(self.lc_mode)
+            | {veh for veh, _ in self.lc_params}
+            | set(self.stops)
+        )
+
 
 def drive(tmp_path, until_s, *, scenario="1C", hook=None):
-    """Run the controller on a scenario's demand up to until_s; hook(t, controller, lib)."""
-    s = load_scenario(scenario)
+    """Run the controller on a scenario's demand up to until_s; hook(t, controller, lib).
+
+    ``scenario``: a name or a Scenario (e.g. a mixed-traffic variant)."""
+    s = load_scenario(scenario) if isinstance(scenario, str) else scenario
     spec = RunSpec(scenario=s, case="comc", seed=1, duration_s=until_s)
     cfg, _ = prepare_run_files(spec, tmp_path)
     with SumoSession(cfg, console_log=tmp_path / "sumo.log") as session:
@@ -284,3 +306,48 @@ def test_unknown_plan_mode_is_refused():
 
     with pytest.raises(UsageError, match="plan mode"):
         RunSpec(load_scenario("1A"), "comc", 1, 60.0, plan_mode="psychic")
+
+
+@pytest.fixture(scope="module")
+def mixed(tmp_path_factory):
+    """2C with half the vehicles human-driven, 700 s; the ban's classes recorded per cycle."""
+    scenario = load_scenario("2C").variant(cav_penetration=0.5)
+
+    def ban_classes(t, ctl, lib):
+        if ctl.cycle is None:
+            return None
+        lane = next(iter(ctl.cycle.banned))
+        return tuple(lib.lane.getChangePermissions(lane, -1))
+
+    ctl, sim, states, final = drive(
+        tmp_path_factory.mktemp("mixed"), 700.0, scenario=scenario, hook=ban_classes
+    )
+    return ctl, sim, [s for s in states if s is not None], final
+
+
+def test_mixed_traffic_human_drivers_take_no_commands(mixed):
+    ctl, sim, _, final = mixed
+    assert ctl._human, "the variant has human-driven vehicles"
+    assert not (sim.commanded() & ctl._human)
+    cycles, members = ctl.cycle_table(), ctl.member_table()
+    assert len(cycles) >= 3
+    assert not set(cycles["facilitating"]) & ctl._human
+    assert not set(members["id"]) & ctl._human
+    assert_nothing_left_behind(sim, final, gone=tuple(cycles["facilitating"]))
+
+
+def test_mixed_traffic_short_cav_runs_are_released_or_let_go(mixed):
+    ctl, _, _, _ = mixed
+    # with every other vehicle human-driven, runs of CAVs end behind a human driver long
+    # before n = 14: some were platooned short, the shortest were let go uncontrolled
+    assert ctl.blocked_requests >= 1
+    assert ctl.short_runs_let_go >= 1
+    assert (ctl.cycle_table()["n_planned"] < ctl.n).all()
+    assert (ctl.cycle_table()["n_planned"] >= ctl.cfg.min_platoon).all()
+
+
+def test_mixed_traffic_dynamic_ban_binds_cavs_only(mixed):
+    _, _, during, _ = mixed
+    assert during
+    for classes in during:
+        assert "passenger" not in classes and "private" in classes

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from comc_sumo.demand import MAINLINE, RAMP, make_arrivals, poisson_arrivals, write_routes
+from comc_sumo.errors import ParameterError
 from comc_sumo.vehicles import VehicleType
 
 
@@ -74,3 +75,34 @@ def test_piecewise_profile_rates():
         assert abs(n_main - 2 * q_m) < 5 * (2 * q_m) ** 0.5
         assert abs(n_ramp - q_r) < 5 * q_r**0.5
     assert a == make_arrivals(profile, 10800, seed=4)
+
+
+def test_cav_penetration_changes_only_who_drives():
+    full = make_arrivals(const(2000, 300), 3600, seed=4)
+    assert all(a.cav for a in full)
+    assert full == make_arrivals(const(2000, 300), 3600, seed=4, cav_penetration=1.0)
+    humans = {}
+    for p in (0.75, 0.5, 0.25, 0.0):
+        mixed = make_arrivals(const(2000, 300), 3600, seed=4, cav_penetration=p)
+        assert [(a.veh_id, a.depart_s) for a in mixed] == [(a.veh_id, a.depart_s) for a in full]
+        humans[p] = {a.veh_id for a in mixed if not a.cav}
+        share = 1 - len(humans[p]) / len(mixed)
+        assert abs(share - p) < 4 * (p * (1 - p) / len(mixed)) ** 0.5 + 1e-9
+    # nested: a human driver at 0.75 is one at every lower penetration
+    assert humans[0.75] <= humans[0.5] <= humans[0.25] <= humans[0.0]
+
+
+def test_bad_cav_penetration_is_refused():
+    with pytest.raises(ParameterError, match="cav_penetration"):
+        make_arrivals(const(2000, 300), 60, seed=1, cav_penetration=1.5)
+
+
+def test_mixed_route_file_has_both_types(tmp_path):
+    arrivals = make_arrivals(const(2000, 300), 120, seed=2, cav_penetration=0.5)
+    text = write_routes(arrivals, VehicleType(), tmp_path / "r.xml").read_text()
+    assert '<vType id="hdv" vClass="private" carFollowModel="Krauss"' in text
+    assert text.count('type="hdv"') == sum(not a.cav for a in arrivals) > 0
+    only_cavs = write_routes(
+        make_arrivals(const(2000, 300), 120, seed=2), VehicleType(), tmp_path / "c.xml"
+    ).read_text()
+    assert 'id="hdv"' not in only_cavs

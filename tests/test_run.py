@@ -8,7 +8,7 @@ import pytest
 
 from comc_sumo import site
 from comc_sumo.measure import IDEAL_TT_S
-from comc_sumo.run import RunSpec, main, run_one
+from comc_sumo.run import RunSpec, main, run_one, sweep_variants
 from comc_sumo.scenario import load_scenario, parse_scenario
 
 SHORT_S = 300.0
@@ -133,6 +133,9 @@ def test_cli_writes_the_run_folder(tmp_path, capsys):
         (["--scenario", "1A", "--seeds", "0"], "--seeds"),
         (["--scenario", "1A", "--case", "magic"], "unknown case"),
         (["--scenario", "1A", "--seed-list", "a,b"], "--seed-list"),
+        (["--scenario", "1A", "--penetration", "0.5,2"], "--penetration"),
+        (["--scenario", "1A", "--rho", "x"], "--rho"),
+        (["--scenario", "2C", "--rho", "0.2"], "2C-rho0.2 has no feasible CoMC plan"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
@@ -156,3 +159,17 @@ def test_realised_rho_counts_changes_on_the_control_segment_while_cycles_run():
     # 5 changes in 30 s of cycle time (three whole 10 s bins) = 600 veh/h; C - q_m = 1000
     assert realised_rho(changes, cycles, 2079.0, 3079.0) == pytest.approx(0.6)
     assert math.isnan(realised_rho(changes.iloc[:0], cycles, 2079.0, 3079.0))
+
+
+def test_sweep_shares_the_base_case_across_rho():
+    pairs = sweep_variants([load_scenario("1A")], ["base", "comc"], [1.0, 0.5], [0.5, 0.8])
+    names = [(s.name, c) for s, c in pairs]
+    assert names == [
+        ("1A", "base"),
+        ("1A", "comc"),
+        ("1A-rho0.8", "comc"),
+        ("1A-cav50", "base"),
+        ("1A-cav50", "comc"),
+        ("1A-cav50-rho0.8", "comc"),
+    ]
+    assert {s.family for s, _ in pairs} == {"1A"}

@@ -44,6 +44,9 @@ def test_own_file_with_overrides(tmp_path):
         (GOOD.replace("rho = 0.4", "rhoo = 0.4"), "rhoo"),
         (GOOD + "\nspeed = 3\n", "speed"),
         (GOOD.replace("[demand]", "[demand"), "not valid TOML"),
+        ("cav_penetration = 1.2\n" + GOOD, "cav_penetration = 1.2"),
+        (GOOD + "\n[human]\nsigma = -1\n", "human.sigma = -1"),
+        (GOOD + '\n[human]\ncar_follow_model = "IDM"\n', "human.car_follow_model"),
     ],
 )
 def test_malformed_scenario_names_the_field(tmp_path, text, needle):
@@ -92,3 +95,25 @@ def test_malformed_profile_names_the_row(tmp_path, rows, needle):
     with pytest.raises(ScenarioError) as info:
         load_scenario(f)
     assert needle in str(info.value)
+
+
+def test_mixed_traffic_fields_and_sweep_variants(tmp_path):
+    f = tmp_path / "mixed.toml"
+    f.write_text("cav_penetration = 0.5\n" + GOOD + "\n[human]\nsigma = 0.3\n")
+    s = load_scenario(f)
+    assert s.cav_penetration == 0.5 and s.human.sigma == 0.3
+    assert s.human.car_follow_model == "Krauss" and s.vehicle.car_follow_model == "W99"
+    base = load_scenario("2C")
+    assert base.cav_penetration == 1.0 and base.variant(cav_penetration=1.0) is base
+    v = base.variant(cav_penetration=0.25, rho=0.8)
+    assert (v.name, v.family, v.cav_penetration, v.params.rho) == (
+        "2C-cav25-rho0.8",
+        "2C",
+        0.25,
+        0.8,
+    )
+    assert v.q_r_vph == base.q_r_vph and v.vehicle == base.vehicle
+    with pytest.raises(ScenarioError, match="cav_penetration"):
+        base.variant(cav_penetration=-0.1)
+    with pytest.raises(ScenarioError, match="rho"):
+        base.variant(rho=2.0)

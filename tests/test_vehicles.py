@@ -27,3 +27,15 @@ def test_vehicle_type_matches_the_spec():
 def test_bad_vehicle_parameter_is_named():
     with pytest.raises(ParameterError, match="cc2_m"):
         VehicleType(cc2_m=-1)
+
+
+def test_human_driver_is_krauss_with_imperfection():
+    from comc_sumo.vehicles import HUMAN_DEFAULT, HUMAN_TYPE_ID
+
+    xml = HUMAN_DEFAULT.to_xml(HUMAN_TYPE_ID)
+    assert 'carFollowModel="Krauss"' in xml and 'sigma="0.5"' in xml and "cc1" not in xml
+    assert 'vClass="private"' in xml and 'speedDev="0.1"' in xml
+    with pytest.raises(ParameterError, match="car_follow_model"):
+        VehicleType(car_follow_model="IDM")
+    with pytest.raises(ParameterError, match="v_class"):
+        VehicleType(v_class="truck")
