@@ -125,9 +125,9 @@ class ControllerConfig:
     # mixed traffic: a run of CAVs that a human-driven vehicle has closed behind is platooned
     # only if it has at least this many vehicles; shorter runs drive on by themselves
     min_platoon: int = 3
-    # a queue head held this long while a cycle could not be appointed for it drives on
-    # uncontrolled (below SUMO's 300 s time-to-teleport); plain CAV runs never get here
-    max_hold_s: float = 180.0
+    # a queue that has been due for a cycle this long without a facilitating vehicle that
+    # qualifies drives on uncontrolled (nobody waits into SUMO's 300 s time-to-teleport)
+    max_hold_s: float = 120.0
     demand_end_s: float = math.inf
     cycle_timeout_s: float = 120.0  # beyond d / v_C
     # online re-planning (issue 7): "fixed" keeps the plan of the scenario's demand (the
@@ -136,6 +136,10 @@ class ControllerConfig:
     # per 60 s interval, over a rolling window
     plan_mode: str = "fixed"
     estimate_window_s: float = 600.0
+    # the realised rho replaces the plan's once the window holds this much cycle time;
+    # floored, since a plan for rho -> 0 does not exist at any ramp flow (eq. 8)
+    min_rho_cycle_time_s: float = 180.0
+    min_rho: float = 0.05
     trace_cycles: int = 3
     trace_every_s: float = 0.5
     trace_followers: int = 30
@@ -198,6 +202,9 @@ class Cycle:
     outcome: str = ""
     reason: str = ""
     t_end: float = math.nan
+    # adaptive plans: outer -> inner changes seen on SC..MP while the cycle ran
+    seen_outer: set[str] = field(default_factory=set)
+    changed_in: set[str] = field(default_factory=set)
 
 
 class CoMCController:
@@ -235,6 +242,7 @@ class CoMCController:
         self._next_queue_check = 0.0
         self._next_trace = 0.0
         self._head_since: tuple[str, float] | None = None  # queue head and when it was first seen
+        self._ready_since: tuple[str, float] | None = None  # head, since when a cycle is due
         self._registered: dict[str, float] = {}  # vehicle -> when it joined the queue
         self._released: set[str] = set()  # released once: never queued again
         # Every ramp vehicle gets a stop at the WP and the queue forms behind the first one.
@@ -269,8 +277,9 @@ class CoMCController:
         hours = len(self._counts) * COUNT_PERIOD_S / 3600.0
         q_m = sum(c[0] for c in self._counts) / 2 / hours  # per lane
         q_r = sum(c[1] for c in self._counts) / hours
-        row = {"time_s": t, "q_m_est_vph_per_lane": q_m, "q_r_est_vph": q_r}
-        result = solve_plan(q_m, q_r, params=self.params) if q_m > 0 and q_r > 0 else None
+        rho = self._rho_estimate(q_m)
+        row = {"time_s": t, "q_m_est_vph_per_lane": q_m, "q_r_est_vph": q_r, "rho_est": rho}
+        result = solve_plan(q_m, q_r, rho=rho, params=self.params) if q_m > 0 and q_r > 0 else None
         if isinstance(result, Plan) and self._reachable(result):
             if (result.v_c_kmh, result.d_m, result.n) == (self.v_c * 3.6, self.d, self.n):
                 return
@@ -283,6 +292,34 @@ class CoMCController:
             row.update(action="fallback", v_c_kmh=self.v_c * 3.6, d_m=self.d, n=self.n)
             row["reason"] = f"kept the last feasible plan: {reason}"
         self.plan_log.append(row)
+
+    def _rho_estimate(self, q_m_vph_per_lane: float) -> float:
+        """Realised rho over the cycles that ended within the estimate window: outer -> inner
+        changes on SC..MP per hour of cycle time over the spare inner capacity C - q_m (the
+        definition measure.realised_rho applies afterwards). The plan's rho until the window
+        holds ``min_rho_cycle_time_s`` of cycles, or when the inner lane has no spare room."""
+        t = self.sim.time_s
+        recent = [
+            (len(c.changed_in), c.t_end - c.t_request)
+            for c in self.cycles
+            if c.state in ("DONE", "ABORTED") and t - c.t_end <= self.cfg.estimate_window_s
+        ]
+        seconds = sum(d for _, d in recent)
+        spare = self.params.capacity_inner_vph - q_m_vph_per_lane
+        if seconds < self.cfg.min_rho_cycle_time_s or spare <= 0:
+            return self.params.rho
+        rho = sum(n for n, _ in recent) / (seconds / 3600.0) / spare
+        return min(1.0, max(self.cfg.min_rho, rho))
+
+    def _watch_changes(self, c: Cycle) -> None:
+        """Who changed from the outer to the inner lane on SC..MP since the cycle began."""
+        for s in site.sections_overlapping(self.sc_x, site.MP_X):
+            if s.x1 > site.MP_X:
+                continue
+            c.changed_in.update(
+                v for v in self.sim.lane_vehicles(s.lane_id(s.inner_lane)) if v in c.seen_outer
+            )
+            c.seen_outer.update(self.sim.lane_vehicles(s.lane_id(s.outer_lane)))
 
     def _count(self, t: float) -> None:
         if t + 1e-9 < self._next_count:
@@ -314,6 +351,8 @@ class CoMCController:
             queue, blocked = self._waiting()
             if self.cycle is None:
                 self._maybe_request(t, queue, blocked)
+            elif self.cfg.plan_mode == "adaptive":
+                self._watch_changes(self.cycle)
         if self.cycle is not None:
             self._advance(t, self.sim.watched())
 
@@ -382,18 +421,23 @@ class CoMCController:
         if len(queue) < self.n:
             starving = t - since > self.cfg.max_wait_factor * self.n / self.lam_vps
             if not (t >= self.cfg.demand_end_s or starving or blocked):
+                self._ready_since = None
                 return
             n_wanted = len(queue)
+        if self._ready_since is None or self._ready_since[0] != head:
+            self._ready_since = (head, t)  # from now on a cycle is due: look for F
         appointed = self._appoint(t, queue[:n_wanted])
-        if appointed and n_wanted < self.n and blocked:
-            self.blocked_requests += 1
-        if not appointed and t - since > self.cfg.max_hold_s:
-            # no facilitating vehicle qualifies (in mixed traffic the outer lane may run
-            # below v_C): nobody is held longer than this, the queue drives on by itself
+        if appointed:
+            self._ready_since = None
+            if n_wanted < self.n and blocked:
+                self.blocked_requests += 1
+        elif t - self._ready_since[1] > self.cfg.max_hold_s:
+            # no facilitating vehicle qualified all this time (in mixed traffic the outer
+            # lane may run below v_C): the queue drives on by itself rather than wait on
             for veh, _ in queue:
                 self._let_go(veh)
             self.given_up += len(queue)
-            self._head_since = None
+            self._head_since = self._ready_since = None
             return
         if not appointed and t >= self.cfg.demand_end_s and not self._candidates():
             self._flush(queue)
@@ -740,6 +784,9 @@ class CoMCController:
                     "d_m": c.d_m,
                     "n_planned": c.n_planned,
                     "n_released": c.n_released,
+                    "outer_to_inner_seen": len(c.changed_in)
+                    if self.cfg.plan_mode == "adaptive"
+                    else math.nan,
                     "facilitating": c.facilitating,
                     "leader": c.leader,
                     "p_f_m": c.p_f_m,

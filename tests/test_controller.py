@@ -293,9 +293,14 @@ def test_adaptive_plan_follows_a_ramp_surge(tmp_path):
     a, f = run_one(adaptive, tmp_path), run_one(fixed, tmp_path)
     assert adaptive.folder(tmp_path).parent.name == "comc-adaptive" and a["case"] == "comc-adaptive"
     assert f["plan_changes"] == 0 and f["plan_mode"] == "fixed"
-    assert a["plan_changes"] >= 1 and a["plan_fallbacks"] == 0
+    assert a["plan_changes"] >= 1
     plans = pd.read_csv(adaptive.folder(tmp_path) / "plans.csv")
     assert plans["q_r_est_vph"].max() > 450  # the surge was seen
+    # the plan's rho until enough cycle time was watched, then the realised one
+    assert plans["rho_est"].iloc[0] == 0.5
+    assert (plans["rho_est"] != 0.5).any() and plans["rho_est"].between(0.05, 1.0).all()
+    fallbacks = plans[plans["action"] == "fallback"]
+    assert fallbacks["reason"].str.startswith("kept the last feasible plan").all()
     cycles = pd.read_csv(adaptive.folder(tmp_path) / "cycles.csv")
     assert cycles["n_planned"].max() > load_scenario("1A").plan().n  # bigger platoons
     assert a["collisions"] == 0 and a["unfinished"] == 0
