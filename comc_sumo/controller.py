@@ -17,7 +17,9 @@ Rules, where the spec leaves a choice:
   done or aborted (its ban lifted, F released). Cycles last about d / v_C plus the merge,
   well under the n / lambda it takes n vehicles to arrive, so this costs no capacity.
 * Appointment honours the plan's gap assumption (7): F is the first outer-lane vehicle
-  with distance to MP >= d whose leader L will leave a gap at MP that holds n vehicles:
+  with distance to MP >= d + (v_O - v_C)^2 / (2 x 1.5 m/s^2) (the comfortable ramp, unlike
+  (17)'s step, needs that room to still arrive at t_F) whose leader L will leave a gap at
+  MP that holds n vehicles:
   t_F - t_L >= (n + 1) h_C, with t_F = t + d / v_C (eq. 17 and its consequence) and
   t_L = t + P_L / v_L. If the first vehicle at >= d does not qualify, the request waits (it
   qualifies within a fraction of a headway as traffic moves).
@@ -39,7 +41,27 @@ Rules, where the spec leaves a choice:
   follower a later member or F, both with a bumper-to-bumper time gap of at least
   ``min_merge_time_gap_s``; a cut-in tighter than that is a failure, not a success.
 * After the demand ends, or when the head of the queue has waited ``max_wait_factor`` n /
-  lambda, a cycle may start with fewer than n vehicles, so nobody waits forever.
+  lambda, a cycle may start with fewer than n vehicles, so nobody waits forever. A queue
+  that has been due for a cycle ``max_hold_s`` without a facilitating vehicle that qualifies
+  drives on uncontrolled.
+
+Mixed traffic (issue 7). Human-driven vehicles (vType ``hdv``) take no command at all:
+
+* They are never F or a member. F is the first outer-lane *CAV* upstream of SC; its leader
+  L may be anyone (L is only observed).
+* They are bound by the static ban of the network (a signed solid line), not by the
+  controller's dynamic ban, which is a command: the ban keeps vClass ``private`` allowed.
+* A human-driven ramp vehicle is not stopped at the WP: with no queue there it drives
+  through and merges as in the base case. If CAVs are queued, it stops behind them (the ramp
+  has one lane) and closes the run: no later CAV can join. A closed run of at least
+  ``min_platoon`` CAVs is released at once as a platoon of that size (the gap sized for it);
+  a shorter one is not worth slowing a mainline vehicle for and drives on uncontrolled (its
+  CAVs still approaching never stop). The human driver then follows the platoon and merges
+  by itself, wherever LC2013 finds room.
+
+Adaptive plans re-solve (n, d, v_C) before each request from the flows counted over the
+last ``estimate_window_s`` and the realised rho: outer -> inner changes on SC..MP seen while
+the cycles of that window ran, per hour, over the spare inner capacity C - q_m.
 """
 
 from __future__ import annotations
@@ -65,7 +87,7 @@ from comc_sumo.trajectory import (
     speed_change_distance_m,
     tracking_speed,
 )
-from comc_sumo.vehicles import HUMAN_TYPE_ID, HUMAN_VCLASS
+from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
 RAMP_LANE = f"{site.RAMP_EDGE}_0"
 PLAN_MODES = ("fixed", "adaptive")
@@ -100,6 +122,7 @@ class Simulator(Protocol):
     def set_lane_change_mode(self, veh: str, mode: int) -> None: ...
     def set_accel(self, veh: str, accel_mps2: float) -> None: ...
     def set_speed_factor(self, veh: str, factor: float) -> None: ...
+    def set_type(self, veh: str, type_id: str) -> None: ...
     def set_lc_parameter(self, veh: str, name: str, value: float) -> None: ...
     def change_permissions(self, lane_id: str, direction: int) -> tuple[str, ...]: ...
     def set_change_permissions(
@@ -343,6 +366,8 @@ class CoMCController:
                 if self.flushed:
                     self.flushed += 1  # the controller has stood down; drive on
                 else:
+                    # queue with a collision-free model until launched (VehicleType.queue_type)
+                    self.sim.set_type(veh, QUEUE_TYPE_ID)
                     self.sim.stop_at(veh, site.RAMP_EDGE, self.cfg.wp_pos_m)
         if t + 1e-9 >= self._next_queue_check:
             # registration runs during cycles too, so a queue that moves up after a release
@@ -445,13 +470,15 @@ class CoMCController:
     def _let_go(self, veh: str) -> None:
         """A registered or approaching ramp CAV leaves control for good before any cycle."""
         self.sim.cancel_stop(veh)
+        self.sim.set_type(veh, CAV_TYPE_ID)
         self._released.add(veh)
 
     def _flush(self, queue: list[tuple[str, VehicleState]]) -> None:
         """After the demand: no mainline vehicle is left to facilitate, so the waiting ramp
         vehicles drive on by themselves, and later ones are no longer stopped."""
         for veh in self.sim.lane_vehicles(RAMP_LANE):
-            self.sim.cancel_stop(veh)
+            if veh not in self._human and veh not in self._released:
+                self._let_go(veh)
         self.flushed = max(1, len(queue))
 
     def _candidates(self) -> list[tuple[str, float]]:
@@ -472,7 +499,11 @@ class CoMCController:
     def _appoint(self, t: float, queue: list[tuple[str, VehicleState]]) -> bool:
         """Start a cycle if a fitting facilitating vehicle is there now; False if not."""
         n = len(queue)
-        upstream = [(v, x) for v, x in self._candidates() if x <= self.sc_x]
+        # a ramp of the comfortable rate instead of (17)'s step reaches MP earlier by
+        # (v_f - v_C)^2 / (2 rate v_C): F must start at least that much further upstream
+        rate = self.cfg.speed_change_rate_mps2
+        margin_m = (self.params.v_o_mps - self.v_c) ** 2 / (2 * rate)
+        upstream = [(v, x) for v, x in self._candidates() if x <= self.sc_x - margin_m]
         if not upstream:
             return False
         f, x_f = upstream[0]
@@ -483,7 +514,6 @@ class CoMCController:
         # eq. (17) brings F to MP d / v_C after the request, whatever P_f, as long as
         # P_f <= d v_f / v_C; a vehicle further upstream cannot make it even without
         # slowing, so it aims at its earliest arrival at v_C (brake as late as possible)
-        rate = self.cfg.speed_change_rate_mps2
         late_brake_m = (v_f**2 - self.v_c**2) / (2 * rate)
         earliest = t + (p_f - late_brake_m) / v_f + (v_f - self.v_c) / rate
         t_f = max(t + self.d / self.v_c, earliest)
@@ -656,8 +686,9 @@ class CoMCController:
             due = t_f_pred - (k_rel - k) * self.h_c
             ref = launch_to_arrive(x0, site.MP_X, due, self.v_c, self.a_launch)
             m = Member(veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg)
-            m.accel_before = self.sim.accel_mps2(veh)
             self.sim.cancel_stop(veh)
+            self.sim.set_type(veh, CAV_TYPE_ID)  # its own W99 again, before the changes below
+            m.accel_before = self.sim.accel_mps2(veh)
             # order matters: setAccel gives the vehicle its own type, then the speed factor
             self.sim.set_accel(veh, self.params.a_max_mps2)
             self.sim.set_speed_factor(veh, self.params.v_o_kmh / self.params.v_r_kmh)

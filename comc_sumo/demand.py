@@ -23,7 +23,13 @@ import numpy as np
 
 from comc_sumo.errors import ParameterError
 from comc_sumo.site import MAINLINE_ROUTE, RAMP_ROUTE
-from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_DEFAULT, HUMAN_TYPE_ID, VehicleType
+from comc_sumo.vehicles import (
+    CAV_TYPE_ID,
+    HUMAN_DEFAULT,
+    HUMAN_TYPE_ID,
+    QUEUE_TYPE_ID,
+    VehicleType,
+)
 
 MAINLINE, RAMP = "mainline", "ramp"
 
@@ -103,7 +109,8 @@ def write_routes(
 ) -> Path:
     """The route file (gzip if the name ends in .gz). Departures are written to 1 ms.
 
-    ``vtype`` is the CAV, ``human`` the human-driven type, written only if some arrival is one.
+    ``vtype`` is the CAV, ``human`` the human-driven type, written only if some arrival is one;
+    the CAV's queue type (``VehicleType.queue_type``) is there for the controller to switch to.
 
     ``departSpeed="desired"``: with W99, ``"max"`` inserted vehicles at a crawl and built a
     permanent entry queue (sumo-notes). A vehicle that cannot be inserted safely at its time
@@ -113,6 +120,7 @@ def write_routes(
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<routes>",
         "    " + vtype.to_xml(),
+        "    " + vtype.queue_type().to_xml(QUEUE_TYPE_ID),
         *(["    " + human.to_xml(HUMAN_TYPE_ID)] if not all(a.cav for a in arrivals) else []),
         f'    <route id="{MAINLINE}" edges="{" ".join(MAINLINE_ROUTE)}"/>',
         f'    <route id="{RAMP}" edges="{" ".join(RAMP_ROUTE)}"/>',

@@ -339,6 +339,10 @@ class LibsumoSimulator:
     def set_speed_factor(self, veh: str, factor: float) -> None:
         self._veh.setSpeedFactor(veh, factor)
 
+    def set_type(self, veh: str, type_id: str) -> None:
+        """Switch the vehicle to another vType of the route file (its speed factor stays)."""
+        self._veh.setType(veh, type_id)
+
     def set_lc_parameter(self, veh: str, name: str, value: float) -> None:
         self._veh.setParameter(veh, f"laneChangeModel.{name}", str(value))
 

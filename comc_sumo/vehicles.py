@@ -44,6 +44,7 @@ from comc_sumo.params import checked_replace, is_number
 
 CAV_TYPE_ID = "cav"
 HUMAN_TYPE_ID = "hdv"
+QUEUE_TYPE_ID = "cav_queue"
 HUMAN_VCLASS = "private"
 _VCLASSES = ("passenger", HUMAN_VCLASS)
 _CAR_FOLLOW_MODELS = ("W99", "Krauss")
@@ -84,6 +85,17 @@ class VehicleType:
     def replace(self, **changes: Any) -> VehicleType:
         """A copy with some attributes changed (validated like the original)."""
         return checked_replace(self, "vehicle", changes)
+
+    def queue_type(self) -> VehicleType:
+        """The CAV while it waits in the WP queue: Krauss without imperfection, same car.
+
+        W99 lets a follower creep into a standing queue until the gap is under its collision
+        distance (0.1 minGap): in mixed traffic that gave 5 ramp-queue collisions in 50 runs
+        of 7200 s (1A at 75 % and 50 % CAVs, 2026-12-14). Krauss's safe speed keeps every
+        standstill gap at minGap; the controller puts the CAV back on its W99 type when it
+        launches it or lets it go, so nothing on the mainline changes.
+        """
+        return self.replace(car_follow_model="Krauss", sigma=0.0)
 
     def to_xml(self, type_id: str = CAV_TYPE_ID) -> str:
         model = (

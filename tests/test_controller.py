@@ -24,6 +24,7 @@ class RecordingSimulator:
         self.lc_params = {}
         self.permissions = {}
         self.stops = {}  # veh -> "stop" | "cancel", the last stop command
+        self.types = {}  # veh -> the last vType it was switched to
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
@@ -60,6 +61,10 @@ class RecordingSimulator:
         self.permissions[(lane, direction)] = tuple(classes)
         self.inner.set_change_permissions(lane, classes, direction)
 
+    def set_type(self, veh, type_id):
+        self.types[veh] = type_id
+        self.inner.set_type(veh, type_id)
+
     def stop_at(self, veh, edge, pos):
         self.stops[veh] = "stop"
         self.inner.stop_at(veh, edge, pos)
@@ -77,6 +82,7 @@ class RecordingSimulator:
             | set(self.lc_mode)
             | {veh for veh, _ in self.lc_params}
             | set(self.stops)
+            | set(self.types)
         )
 
 
@@ -110,6 +116,8 @@ def assert_nothing_left_behind(sim, final_perms, gone=()):
     for veh, v in sim.speed.items():
         assert v == -1 or veh in gone, f"{veh} still has a commanded speed"
     assert all(f == 1.0 for f in sim.speed_factor.values())
+    for veh in sim.speed:  # a launched member drives on as the W99 CAV, not the queue type
+        assert sim.types.get(veh, "cav") == "cav", veh
     for (veh, name), value in sim.lc_params.items():
         assert value == 1.0, (veh, name)
     static = {s.lane_id(s.inner_lane) for s in site.static_ban_sections()}
@@ -145,10 +153,14 @@ def test_a_cycle_completes_end_to_end(one_cycle):
     table = ctl.cycle_table()
     first = table.iloc[0]
     assert first["outcome"] == "completed"
-    assert first["n_released"] == ctl.n == 11
+    # as many as the gap predicted just before release holds, n = 11 at most (here L slowed
+    # between request and release: 10 of 11)
+    holds = math.floor(first["gap_pred_release_s"] / ctl.h_c - 1)
+    assert first["n_planned"] == ctl.n == 11
+    assert first["n_released"] == min(ctl.n, holds) >= ctl.n - 1
     assert first["merged_in_gap"] == first["n_released"]
     assert first["p_f_m"] >= ctl.d
-    assert first["t_request_s"] < first["t_brake_s"] <= first["t_pass_d_star_s"]
+    assert first["t_request_s"] <= first["t_brake_s"] <= first["t_pass_d_star_s"]
     assert first["t_release_s"] < first["t_f_mp_s"] <= first["t_end_s"]
     # F reaches MP d / v_C after the request, as (17) implies
     assert first["t_f_mp_s"] == pytest.approx(first["t_request_s"] + ctl.d / ctl.v_c, abs=0.5)
