@@ -54,10 +54,11 @@ Mixed traffic (issue 7). Human-driven vehicles (vType ``hdv``) take no command a
 * A human-driven ramp vehicle is not stopped at the WP: with no queue there it drives
   through and merges as in the base case. If CAVs are queued, it stops behind them (the ramp
   has one lane) and closes the run: no later CAV can join. A closed run of at least
-  ``min_platoon`` CAVs is released at once as a platoon of that size (the gap sized for it);
-  a shorter one is not worth slowing a mainline vehicle for and drives on uncontrolled (its
-  CAVs still approaching never stop). The human driver then follows the platoon and merges
-  by itself, wherever LC2013 finds room.
+  ``min_platoon`` CAVs is released at once as a platoon of that size (the gap sized for it)
+  if no other cycle is running; a shorter one, or one closed while a cycle runs, drives on
+  uncontrolled (its CAVs still approaching never stop): waiting a cycle more would hold the
+  human driver behind it, and everyone behind him, for another 40-60 s. The human driver
+  then follows the platoon and merges by itself, wherever LC2013 finds room.
 
 Adaptive plans re-solve (n, d, v_C) before each request from the flows counted over the
 last ``estimate_window_s`` and the realised rho: outer -> inner changes on SC..MP seen while
@@ -276,7 +277,7 @@ class CoMCController:
         self.flushed = 0  # ramp vehicles let go uncontrolled after the demand ended
         self._human: set[str] = set()  # human-driven vehicles: never commanded
         self.blocked_requests = 0  # platoons started short because a human driver queued behind
-        self.short_runs_let_go = 0  # CAVs in runs shorter than min_platoon, not controlled
+        self.short_runs_let_go = 0  # CAVs of closed runs not platooned (module docstring)
         self.given_up = 0  # CAVs let go after max_hold_s without a facilitating vehicle
 
     # -- the plan in use ------------------------------------------------------------------
@@ -419,10 +420,12 @@ class CoMCController:
             else:
                 approaching.append(veh)
         if blocked:
-            # the run of CAVs ahead of the human driver is complete: too short to be worth a
-            # cycle, it drives on by itself (a CAV still approaching never stops)
+            # the run of CAVs ahead of the human driver is complete. Too short to be worth
+            # a cycle, or closed while another cycle runs (waiting for it would hold the
+            # human driver and everyone behind for a whole cycle more), it drives on by
+            # itself; a CAV still approaching never stops
             run = [v for v, _ in queue if v not in claimed] + approaching
-            if 0 < len(run) < self.cfg.min_platoon:
+            if run and (len(run) < self.cfg.min_platoon or self.cycle is not None):
                 for veh in run:
                     self._let_go(veh)
                 self.short_runs_let_go += len(run)

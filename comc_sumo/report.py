@@ -161,8 +161,11 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
     x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
     rows = []
     for folder in sorted((out / scenario / "comc").glob("seed-*")):
-        if not (folder / "summary.json").is_file():
+        summary = folder / "summary.json"
+        if not summary.is_file():
             continue
+        if json.loads(summary.read_text(encoding="utf-8")).get("platoon_vehicles", 1) == 0:
+            continue  # no cycle ran (mixed traffic): members.csv is empty
         members = read_table(folder / "members.csv")
         vehicles = read_table(folder / "vehicles.csv").set_index("id")
         m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
@@ -187,7 +190,7 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
         )
         rows.append(parts)
     if not rows:
-        raise ComcError(f"no CoMC runs of {scenario} under {out}")
+        return pd.DataFrame([{"scenario": scenario, "members": 0}])
     parts = pd.concat(rows)
     return pd.DataFrame([{"scenario": scenario, "members": len(parts), **parts.mean().to_dict()}])
 
