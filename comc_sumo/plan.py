@@ -196,6 +196,40 @@ def solve_plan(
             f"rho is {_max_ramp_flow(g, p)} veh/h"
         )
 
+    m, sum_main, sum_ramp, r, total = _objective(g, lam, p)
+    total = np.where(feasible, total, np.inf)
+    i, j = np.unravel_index(int(np.argmin(total)), total.shape)
+
+    vc, nn, hc, dd = float(g.v_c[i, 0]), int(g.n[0, j]), float(g.h_c[i, 0]), float(g.d[i, j])
+    run_up = dd - nn * hc * vc
+    return Plan(
+        q_m_vph_per_lane=q_m_vph_per_lane,
+        q_r_vph=q_r_vph,
+        rho=p.rho,
+        w_m=p.w_m,
+        w_r=p.w_r,
+        v_c_kmh=round(mps_to_kmh(vc), 6),
+        d_m=dd,
+        n=nn,
+        q_o_vph=g.q_o * S_PER_H,
+        h_o_s=g.h_o,
+        h_c_s=hc,
+        h_g_s=g.h_g,
+        w_mps=float(g.w[i, 0]),
+        m=int(m[i, j]),
+        sum_delay_main_s=float(sum_main[i, j]),
+        sum_delay_ramp_s=float(sum_ramp[i, j]),
+        cycles_per_hour=float(r[0, j]),
+        total_delay_s_per_h=float(total[i, j]),
+        wp_to_mp_m=run_up / 2,
+        platoon_accel_mps2=vc**2 / run_up,
+        gap_needed_s=(nn + 1) * hc,
+        gap_at_mp_s=g.h_g + dd / vc - dd / p.v_o_mps,
+    )
+
+
+def _objective(g: _Grid, lam: float, p: ModelParams):
+    """Eqs. (2)-(5) and (1) over the grid: (m, sum_main, sum_ramp, r, D), D in s/h."""
     v_o, v_r, d_prime = p.v_o_mps, p.v_r_mps, p.d_prime_m
     v_c, n, h_c, w, d, h_o = g.v_c, g.n, g.h_c, g.w, g.d, g.h_o
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -213,35 +247,33 @@ def solve_plan(
         )  # (3)
         r = S_PER_H * lam / n  # (4)
         total = (p.w_m * sum_main + p.w_r * sum_ramp) * r  # (1)
-    total = np.where(feasible, total, np.inf)
-    i, j = np.unravel_index(int(np.argmin(total)), total.shape)
+    return m, sum_main, sum_ramp, r, total
 
-    vc, nn, hc, dd = float(v_c[i, 0]), int(n[0, j]), float(h_c[i, 0]), float(d[i, j])
-    run_up = dd - nn * hc * vc
-    return Plan(
-        q_m_vph_per_lane=q_m_vph_per_lane,
-        q_r_vph=q_r_vph,
-        rho=p.rho,
-        w_m=p.w_m,
-        w_r=p.w_r,
-        v_c_kmh=round(mps_to_kmh(vc), 6),
-        d_m=dd,
-        n=nn,
-        q_o_vph=g.q_o * S_PER_H,
-        h_o_s=h_o,
-        h_c_s=hc,
-        h_g_s=g.h_g,
-        w_mps=float(w[i, 0]),
-        m=int(m[i, j]),
-        sum_delay_main_s=float(sum_main[i, j]),
-        sum_delay_ramp_s=float(sum_ramp[i, j]),
-        cycles_per_hour=float(r[0, j]),
-        total_delay_s_per_h=float(total[i, j]),
-        wp_to_mp_m=run_up / 2,
-        platoon_accel_mps2=vc**2 / run_up,
-        gap_needed_s=(nn + 1) * hc,
-        gap_at_mp_s=g.h_g + dd / vc - dd / v_o,
-    )
+
+def plan_cost(
+    q_m_vph_per_lane: float,
+    q_r_vph: float,
+    v_c_kmh: float,
+    n: int,
+    *,
+    params: ModelParams = DEFAULT_PARAMS,
+) -> dict[str, float | bool]:
+    """The model's view of a given plan (v_C, n) at a demand: D (1) in s/h, its two sums and
+    whether (8)-(9) hold. Lets a plan made for one demand be judged at another."""
+    _validate_demand(q_m_vph_per_lane, q_r_vph)
+    g = _grid(q_m_vph_per_lane, params)
+    lam = q_r_vph / S_PER_H
+    i = int(np.argmin(np.abs(g.v_c[:, 0] - v_c_kmh / 3.6)))
+    j = int(n) - 1
+    if not (abs(g.v_c[i, 0] * 3.6 - v_c_kmh) < 1e-6 and 0 <= j < params.n_max):
+        raise ParameterError(f"(v_C, n) = ({v_c_kmh} km/h, {n}) is not on the optimiser's grid")
+    _, sum_main, sum_ramp, _, total = _objective(g, lam, params)
+    return {
+        "feasible": bool(_clears_in_time(g, lam, params.d_prime_m)[i, j]),
+        "total_delay_s_per_h": float(total[i, j]),
+        "sum_delay_main_s": float(sum_main[i, j]),
+        "sum_delay_ramp_s": float(sum_ramp[i, j]),
+    }
 
 
 def _max_ramp_flow(g: _Grid, p: ModelParams) -> int:

@@ -139,3 +139,21 @@ def test_bad_model_parameters_are_refused(changes, name):
 def test_small_n_max_can_make_a_demand_infeasible():
     result = solve_plan(2200, 500, params=ModelParams(n_max=5))
     assert isinstance(result, NoPlan)
+
+
+def test_plan_cost_judges_a_plan_at_another_demand():
+    from comc_sumo.plan import plan_cost
+
+    own = solve_plan(2300, 500)
+    cost = plan_cost(2300, 500, own.v_c_kmh, own.n)
+    assert cost["feasible"] and cost["total_delay_s_per_h"] == pytest.approx(
+        own.total_delay_s_per_h
+    )
+    # the time-average plan of the "peak" scenario does not clear the shockwave in time
+    # (8) at the peak's plateau, though the model would price it lower
+    avg = solve_plan(2033.333333, 433.333333)
+    at_peak = plan_cost(2300, 500, avg.v_c_kmh, avg.n)
+    assert not at_peak["feasible"]
+    assert at_peak["total_delay_s_per_h"] < own.total_delay_s_per_h
+    with pytest.raises(ParameterError, match="grid"):
+        plan_cost(2300, 500, 81.25, 8)
