@@ -35,7 +35,13 @@ def read_table(path: Path) -> pd.DataFrame:
 
 
 SAFETY = ("collisions", "teleports", "unfinished", "not_inserted")  # summed over seeds
-PER_RUN_MEANS = ("emergency_brakings", "accel_lane_halts", "mean_depart_delay_s", "rho_realised")
+PER_RUN_MEANS = (
+    "emergency_brakings",
+    "accel_lane_halts",
+    "mean_depart_delay_s",
+    "rho_realised",
+    "rho_planned",
+)
 
 
 def run_folders(out: Path) -> list[Path]:
@@ -113,6 +119,7 @@ def safety_markdown(table: pd.DataFrame) -> str:
         ("merge_success_rate", "merged in the gap", "{:.2%}"),
         ("min_merge_time_gap_s", "min merge time gap [s]", "{:.2f}"),
         ("rho_realised_per_run", "realised rho", "{:.2f}"),
+        ("rho_planned_per_run", "planned rho", "{:.2f}"),
         ("cycles_per_run", "cycles / run", "{:.1f}"),
         ("expected_cycles_per_run", "lambda T / n", "{:.1f}"),
     ]
