@@ -87,7 +87,8 @@ class VehicleType:
         return checked_replace(self, "vehicle", changes)
 
     def queue_type(self) -> VehicleType:
-        """The CAV while it waits in the WP queue: Krauss without imperfection, same car.
+        """The CAV on the ramp from its entry until launched from the WP queue (or let go):
+        Krauss without imperfection, same car.
 
         W99 lets a follower creep into a standing queue until the gap is under its collision
         distance (0.1 minGap): in mixed traffic that gave 5 ramp-queue collisions in 50 runs
