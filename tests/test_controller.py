@@ -368,3 +368,13 @@ def test_mixed_traffic_dynamic_ban_binds_cavs_only(mixed):
     assert during
     for classes in during:
         assert "passenger" not in classes and "private" in classes
+
+
+def test_a_queue_without_a_facilitating_vehicle_is_let_go(tmp_path):
+    # 1A with a quarter CAVs: the outer lane runs below v_C, so no CAV qualifies as F for the
+    # three CAVs that queue near 620 s; after max_hold_s they drive on, back on their W99 type
+    scenario = load_scenario("1A").variant(cav_penetration=0.25)
+    ctl, sim, _, _ = drive(tmp_path, 900.0, scenario=scenario)
+    assert ctl.given_up >= 3 and not ctl.cycles
+    let_go = [v for v, s in sim.stops.items() if s == "cancel"]
+    assert let_go and all(sim.types[v] == "cav" for v in let_go)
