@@ -91,8 +91,8 @@ class VehicleType:
         Krauss without imperfection, same car.
 
         W99 lets a follower creep into a standing queue until the gap is under its collision
-        distance (0.1 minGap): in mixed traffic that gave 5 ramp-queue collisions in 50 runs
-        of 7200 s (1A at 75 % and 50 % CAVs, 2026-12-14). Krauss's safe speed keeps every
+        distance (0.1 minGap): in mixed traffic that gave 5 ramp-queue collisions in 15 CoMC
+        runs of 7200 s (1A at 75 % and 50 % CAVs, 2026-12-14). Krauss's safe speed keeps every
         standstill gap at minGap; the controller puts the CAV back on its W99 type when it
         launches it or lets it go, so nothing on the mainline changes.
         """
