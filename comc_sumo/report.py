@@ -203,9 +203,7 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
 
 
 SWEEP_DELAYS = ("all_delay_s", "mainline_delay_s", "ramp_delay_s")
-SWEEP_PER_RUN = (
-    "collisions",
-    "teleports",
+SWEEP_PER_RUN = (  # means per run; SAFETY counts are summed over the seeds
     "platoon_vehicles",
     "short_runs_let_go",
     "given_up_after_max_hold",
@@ -233,9 +231,11 @@ def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
     g = comc.groupby([*key, "rho_planned"])
     table = g[list(SWEEP_DELAYS)].mean().add_prefix("comc_")
     table.insert(0, "seeds", g.size())
+    for m in SAFETY:
+        table[m] = g[m].sum()
     for m in SWEEP_PER_RUN:
         if m in comc:
-            table[f"{m}_per_run" if m in SAFETY else m] = g[m].mean()
+            table[m] = g[m].mean()
     table["merge_success_rate"] = g["merged_in_gap"].sum() / g["platoon_vehicles"].sum()
     table = table.reset_index()
     ref = table.set_index(key).index.map(lambda k: base.loc[k] if k in base.index else None)
@@ -269,8 +269,8 @@ def sweep_markdown(table: pd.DataFrame) -> str:
         lines.append(
             f"| {r['scenario_family']} | {r['cav_penetration']:.2f} | {r['rho_planned']:.1f} "
             f"| {r['seeds']} | {change(r, 'all_delay_s')} | {change(r, 'mainline_delay_s')} "
-            f"| {change(r, 'ramp_delay_s')} | {split} | {r['collisions_per_run'] * r['seeds']:.0f} "
-            f"| {r['teleports_per_run'] * r['seeds']:.0f} | {r['merge_success_rate']:.1%} "
+            f"| {change(r, 'ramp_delay_s')} | {split} | {r['collisions']:.0f} "
+            f"| {r['teleports']:.0f} | {r['merge_success_rate']:.1%} "
             f"| {let_go:.1f} | {r['rho_realised']:.2f} |"
         )
     return "\n".join(lines) + "\n"

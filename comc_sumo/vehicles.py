@@ -1,6 +1,6 @@
 """The vehicle types: the CAV and, in mixed traffic (issue 7), the human-driven vehicle (HDV).
 
-Both use SUMO's Wiedemann 99 car-following (spec 4, sumo-notes). Every CAV parameter we set,
+The CAV uses SUMO's Wiedemann 99 car-following (spec 4, sumo-notes); every parameter we set,
 and why:
 
 * ``carFollowModel="W99"``, ``minGap=1.5`` (CC0: SUMO's W99 has no cc0, the standstill

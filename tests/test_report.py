@@ -18,6 +18,8 @@ def run(scenario, case, seed, p, all_delay, rho=None, family="2C"):
         "ramp_delay_s": all_delay * 2,
         "collisions": 0,
         "teleports": 0,
+        "unfinished": 0,
+        "not_inserted": 0,
     }
     if case == "comc":
         row |= {
