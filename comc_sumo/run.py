@@ -154,7 +154,11 @@ def simulate(spec: RunSpec, config_file: Path) -> SimResult:
             LibsumoSimulator(session),
             comc_plan(spec.scenario),
             spec.scenario.params,
-            ControllerConfig(demand_end_s=spec.duration_s, plan_mode=spec.plan_mode),
+            ControllerConfig(
+                demand_end_s=spec.duration_s,
+                plan_mode=spec.plan_mode,
+                stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
+            ),
         )
         while session.time_s < spec.duration_s - 1e-9 or (
             session.vehicles_expected() > 0 and session.time_s < end - 1e-9

@@ -13,8 +13,9 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
+from comc_sumo.controller.simulator import VehicleState
 from comc_sumo.errors import ComcError
 
 
@@ -217,15 +218,6 @@ class SumoSession:
         return self.lib.simulation.getMinExpectedNumber()
 
 
-class VehicleState(NamedTuple):
-    """What a controller reads of a vehicle: where it is and how fast it goes."""
-
-    edge: str
-    lane: int
-    pos_m: float  # position of the front on its lane
-    speed_mps: float
-
-
 class LibsumoSimulator:
     """The narrow interface a controller uses to see and steer the simulation.
 
@@ -251,6 +243,10 @@ class LibsumoSimulator:
 
     def vehicle_type(self, veh: str) -> str:
         return self._veh.getTypeID(veh)
+
+    def depart_edge(self, veh: str) -> str:
+        """The edge a vehicle is on; right after it departed, the edge it entered by."""
+        return self._veh.getRoadID(veh)
 
     def watch(self, veh: str) -> None:
         self._veh.subscribe(veh, self._vars)

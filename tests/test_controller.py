@@ -7,6 +7,7 @@ import pytest
 
 from comc_sumo import site
 from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.controller.state import Outcome, Phase
 from comc_sumo.run import RunSpec, main, prepare_run_files, run_one
 from comc_sumo.scenario import load_scenario
 from comc_sumo.session import LibsumoSimulator, SumoSession
@@ -155,15 +156,17 @@ def test_a_cycle_completes_end_to_end(one_cycle):
     assert first["outcome"] == "completed"
     # as many as the gap predicted just before release holds, n = 11 at most (here L slowed
     # between request and release: 10 of 11)
-    holds = math.floor(first["gap_pred_release_s"] / ctl.h_c - 1)
-    assert first["n_planned"] == ctl.n == 11
-    assert first["n_released"] == min(ctl.n, holds) >= ctl.n - 1
+    holds = math.floor(first["gap_pred_release_s"] / ctl.active.h_c_s - 1)
+    assert first["n_planned"] == ctl.active.n == 11
+    assert first["n_released"] == min(ctl.active.n, holds) >= ctl.active.n - 1
     assert first["merged_in_gap"] == first["n_released"]
-    assert first["p_f_m"] >= ctl.d
+    assert first["p_f_m"] >= ctl.active.d_m
     assert first["t_request_s"] <= first["t_brake_s"] <= first["t_pass_d_star_s"]
     assert first["t_release_s"] < first["t_f_mp_s"] <= first["t_end_s"]
     # F reaches MP d / v_C after the request, as (17) implies
-    assert first["t_f_mp_s"] == pytest.approx(first["t_request_s"] + ctl.d / ctl.v_c, abs=0.5)
+    assert first["t_f_mp_s"] == pytest.approx(
+        first["t_request_s"] + ctl.active.d_m / ctl.active.v_c_mps, abs=0.5
+    )
     # the gap predicted at release is the gap that was there
     assert first["gap_actual_s"] == pytest.approx(first["gap_pred_release_s"], abs=0.1)
     assert first["gap_actual_s"] >= first["gap_needed_s"]
@@ -197,14 +200,14 @@ def test_an_aborted_cycle_leaves_nothing_behind(tmp_path):
 
     def kill_f(t, ctl, lib):
         c = ctl.cycle
-        if c is not None and c.state in ("RELEASED", "MERGING") and c.cycle_id == 1:
+        if c is not None and c.phase in (Phase.RELEASED, Phase.MERGING) and c.cycle_id == 1:
             lib.vehicle.unsubscribe(c.facilitating)  # as SUMO does for a vehicle that leaves
             lib.vehicle.remove(c.facilitating)
         return None
 
     ctl, sim, _, final = drive(tmp_path, 330.0, hook=kill_f)
     first = ctl.cycles[0]
-    assert first.outcome == "aborted" and "facilitating vehicle lost" in first.reason
+    assert first.outcome is Outcome.ABORTED and "facilitating vehicle lost" in first.reason
     assert first.members  # it had released vehicles, which were handed back
     assert_nothing_left_behind(sim, final, gone={first.facilitating})
     assert all(m.failed or m.merged for m in first.members)
@@ -344,12 +347,12 @@ def mixed(tmp_path_factory):
 
 def test_mixed_traffic_human_drivers_take_no_commands(mixed):
     ctl, sim, _, final = mixed
-    assert ctl._human, "the variant has human-driven vehicles"
-    assert not (sim.commanded() & ctl._human)
+    assert ctl.ramp.human, "the variant has human-driven vehicles"
+    assert not (sim.commanded() & ctl.ramp.human)
     cycles, members = ctl.cycle_table(), ctl.member_table()
     assert len(cycles) >= 3
-    assert not set(cycles["facilitating"]) & ctl._human
-    assert not set(members["id"]) & ctl._human
+    assert not set(cycles["facilitating"]) & ctl.ramp.human
+    assert not set(members["id"]) & ctl.ramp.human
     assert_nothing_left_behind(sim, final, gone=tuple(cycles["facilitating"]))
 
 
@@ -357,9 +360,9 @@ def test_mixed_traffic_short_cav_runs_are_released_or_let_go(mixed):
     ctl, _, _, _ = mixed
     # with every other vehicle human-driven, runs of CAVs end behind a human driver long
     # before n = 14: some were platooned short, the shortest were let go uncontrolled
-    assert ctl.blocked_requests >= 1
-    assert ctl.short_runs_let_go >= 1
-    assert (ctl.cycle_table()["n_planned"] < ctl.n).all()
+    assert ctl.counters.blocked_requests >= 1
+    assert ctl.counters.short_runs_let_go >= 1
+    assert (ctl.cycle_table()["n_planned"] < ctl.active.n).all()
     assert (ctl.cycle_table()["n_planned"] >= ctl.cfg.min_platoon).all()
 
 
@@ -375,6 +378,6 @@ def test_a_queue_without_a_facilitating_vehicle_is_let_go(tmp_path):
     # three CAVs that queue near 620 s; after max_hold_s they drive on, back on their W99 type
     scenario = load_scenario("1A").variant(cav_penetration=0.25)
     ctl, sim, _, _ = drive(tmp_path, 900.0, scenario=scenario)
-    assert ctl.given_up >= 3 and not ctl.cycles
+    assert ctl.counters.given_up >= 3 and not ctl.cycles
     let_go = [v for v, s in sim.stops.items() if s == "cancel"]
     assert let_go and all(sim.types[v] == "cav" for v in let_go)

@@ -1,0 +1,104 @@
+"""Everything the controller tells the simulation, in one place.
+
+Each method is one of the controller's commands (queue, let go, take F, ban, launch, steer,
+hand back, release F, lift the ban); it sends the simulator calls in the order they must come
+and never decides anything. Human-driven vehicles never reach this class.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from comc_sumo import site
+from comc_sumo.controller.simulator import Simulator
+from comc_sumo.controller.state import Member
+from comc_sumo.params import ModelParams
+from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
+
+FREE_LANE_CHANGE_MODE = 0  # no lane changes: F keeps its lane for the whole cycle
+
+
+class Commands:
+    def __init__(self, sim: Simulator, params: ModelParams, lc_assertive: float) -> None:
+        self.sim = sim
+        self.params = params
+        self.lc_assertive = lc_assertive
+
+    # -- ramp vehicles before any cycle -----------------------------------------------------
+    def queue_at_wp(self, veh: str, wp_pos_m: float) -> None:
+        """A ramp CAV stops at the WP and queues as the collision-free queue type."""
+        self.sim.set_type(veh, QUEUE_TYPE_ID)
+        self.sim.stop_at(veh, site.RAMP_EDGE, wp_pos_m)
+
+    def let_go(self, veh: str) -> None:
+        """A registered or approaching ramp CAV leaves control for good, on its own type."""
+        self.sim.cancel_stop(veh)
+        self.sim.set_type(veh, CAV_TYPE_ID)
+
+    # -- the facilitating vehicle and the ban --------------------------------------------
+    def ban_right_changes(self, lanes: Iterable[str]) -> dict[str, tuple[str, ...]]:
+        """No inner -> outer changes out of these lanes; returns what was allowed before.
+
+        The ban is a command to CAVs: human drivers (vClass private) may still change."""
+        allowed = (*site.BANNED_CHANGE_CLASSES, HUMAN_VCLASS)
+        banned = {}
+        for lane in lanes:
+            banned[lane] = self.sim.change_permissions(lane, -1)
+            self.sim.set_change_permissions(lane, allowed, -1)
+        return banned
+
+    def lift_ban(self, banned: dict[str, tuple[str, ...]]) -> None:
+        for lane, classes in banned.items():
+            self.sim.set_change_permissions(lane, classes, -1)
+
+    def take_facilitating(self, f: str) -> int:
+        """F keeps its lane from now on; returns its lane-change mode before."""
+        before = self.sim.lane_change_mode(f)
+        self.sim.set_lane_change_mode(f, FREE_LANE_CHANGE_MODE)
+        return before
+
+    def release_facilitating(self, f: str, lc_mode_before: int) -> None:
+        self.sim.release_speed(f)
+        self.sim.set_lane_change_mode(f, lc_mode_before)
+
+    def watch(self, vehicles: Iterable[str]) -> None:
+        for veh in vehicles:
+            self.sim.watch(veh)
+
+    def unwatch(self, vehicles: Iterable[str]) -> None:
+        for veh in vehicles:
+            self.sim.unwatch(veh)
+
+    # -- platoon members --------------------------------------------------------------------
+    def launch(self, veh: str) -> float:
+        """Take a queued vehicle out of the queue onto its trajectory; returns its own
+        acceleration limit, to hand back later.
+
+        It may exceed the ramp's 60 km/h from the WP on (speed factor v_O / v_r) and
+        accelerate at a_max, and takes the last slot ahead of F with lcAssertive raised.
+        Order matters: its W99 type first, then setAccel (which gives the vehicle its own
+        type), then the speed factor."""
+        self.sim.cancel_stop(veh)
+        self.sim.set_type(veh, CAV_TYPE_ID)
+        accel_before = self.sim.accel_mps2(veh)
+        self.sim.set_accel(veh, self.params.a_max_mps2)
+        self.sim.set_speed_factor(veh, self.params.v_o_kmh / self.params.v_r_kmh)
+        self.sim.set_lc_parameter(veh, "lcAssertive", self.lc_assertive)
+        self.sim.watch(veh)
+        return accel_before
+
+    def steer(self, veh: str, speed_mps: float) -> None:
+        """Hold this speed next step; SUMO's safety checks stay on."""
+        self.sim.command_speed(veh, speed_mps)
+
+    def hand_back(self, m: Member) -> None:
+        """A member gets its own speed, speed factor, acceleration and lane changing back."""
+        self.sim.release_speed(m.veh)
+        self.sim.set_speed_factor(m.veh, 1.0)
+        self.sim.set_accel(m.veh, m.accel_before)
+        self.sim.set_lc_parameter(m.veh, "lcAssertive", 1.0)
+
+
+def ban_lanes(x0: float, x1: float) -> Sequence[str]:
+    """The inner lanes of every section overlapping [x0, x1]: where the ban applies."""
+    return [s.lane_id(s.inner_lane) for s in site.sections_overlapping(x0, x1)]

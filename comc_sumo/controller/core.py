@@ -1,0 +1,324 @@
+"""The CoMC controller: from a plan (n, d, v_C) to gaps that open and platoons that fill them.
+
+:class:`CoMCController` coordinates one run: every step it reads what the decisions need
+through the :class:`~comc_sumo.controller.simulator.Simulator`, asks the pure decision
+functions and the strategy's policies what to do, and applies their answers through
+:class:`~comc_sumo.controller.commands.Commands`. The cycle's phases, the rules and why
+(appointment, speed change, release, merge, hand-back, mixed traffic) are described in
+``docs/design.md``; the evidence behind the choices is there too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pandas as pd
+
+from comc_sumo import site
+from comc_sumo.controller import decisions as dec
+from comc_sumo.controller.commands import Commands, ban_lanes
+from comc_sumo.controller.planner import PLAN_MODES, make_planner
+from comc_sumo.controller.recorder import (
+    Counters,
+    Recorder,
+    cycle_summary,
+    cycle_table,
+    member_table,
+)
+from comc_sumo.controller.running import CycleRunner
+from comc_sumo.controller.simulator import Simulator, VehicleState
+from comc_sumo.controller.state import (
+    Abort,
+    Appointment,
+    Cycle,
+    Ending,
+    Outcome,
+    PlanInUse,
+    RampBook,
+)
+from comc_sumo.controller.strategy import DEFAULT_STRATEGY, strategy_named
+from comc_sumo.errors import ParameterError
+from comc_sumo.params import KMH_PER_MPS, ModelParams
+from comc_sumo.plan import Plan
+from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
+
+RAMP_LANE = f"{site.RAMP_EDGE}_0"
+Queue = list[tuple[str, VehicleState]]
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Choices of the controller that the plan does not fix (``docs/design.md``: why)."""
+
+    strategy: str = DEFAULT_STRATEGY
+    wp_to_mp_m: float = site.WP_TO_MP_M
+    launch_accel_fraction: float = 0.8  # of a_max: headroom for the position feedback
+    speed_change_rate_mps2: float = 1.5  # F's comfortable deceleration to v_C
+    tracking_tau_s: float = 2.0  # time constant of the position feedback
+    lc_assertive: float = 1.3  # members take the last slot, exactly h_C ahead of F
+    min_merge_time_gap_s: float = 0.5  # a tighter cut-in is a failed merge
+    # L's speed drifts between request and release: a margin at appointment keeps the
+    # release from being cut to fewer vehicles for a few hundredths of a second
+    appointment_margin_s: float = 0.3
+    queue_check_every_s: float = 0.5
+    max_wait_factor: float = 3.0  # a head waiting this many n / lambda starts a short cycle
+    min_platoon: int = 3  # a run of CAVs closed by a human driver is platooned from this size
+    # a queue due for a cycle this long without a qualifying F drives on uncontrolled
+    max_hold_s: float = 120.0
+    demand_end_s: float = math.inf
+    cycle_timeout_s: float = 120.0  # beyond d / v_C
+    # how a member still moving up in the queue comes to rest: the vehicle's own decel
+    stop_decel_mps2: float = VehicleType().decel_mps2
+    plan_mode: str = "fixed"  # or "adaptive": re-solved online (planner.AdaptivePlanner)
+    estimate_window_s: float = 600.0
+    min_rho_cycle_time_s: float = 180.0  # of cycles in the window before rho is measured
+    min_rho: float = 0.05  # no plan exists for rho -> 0 (eq. 8)
+    trace_cycles: int = 3
+    trace_every_s: float = 0.5
+    trace_followers: int = 30
+
+    @property
+    def wp_pos_m(self) -> float:
+        """WP as a position on the ramp edge."""
+        return site.RAMP_M - self.wp_to_mp_m
+
+
+class CoMCController:
+    """Centralised CoMC control of one run; call :meth:`step` after every simulation step."""
+
+    def __init__(
+        self,
+        sim: Simulator,
+        plan: Plan,
+        params: ModelParams,
+        config: ControllerConfig | None = None,
+    ) -> None:
+        self.sim, self.plan, self.params = sim, plan, params
+        self.cfg = cfg = config or ControllerConfig()
+        if cfg.plan_mode not in PLAN_MODES:
+            raise ParameterError(f"plan mode {cfg.plan_mode!r}: give one of {PLAN_MODES}")
+        self.strategy = strategy_named(cfg.strategy)
+        self.a_launch = cfg.launch_accel_fraction * params.a_max_mps2
+        if not self._reachable(plan):
+            raise ParameterError(
+                f"WP-to-MP run-up {cfg.wp_to_mp_m} m cannot bring the platoon to v_C = "
+                f"{plan.v_c_kmh:.1f} km/h at {self.a_launch:.2f} m/s^2"
+            )
+        self.active = PlanInUse.of(plan, params, site.MP_X)
+        self.planner = make_planner(
+            cfg.plan_mode,
+            params,
+            self._reachable,
+            window_s=cfg.estimate_window_s,
+            min_rho_cycle_time_s=cfg.min_rho_cycle_time_s,
+            min_rho=cfg.min_rho,
+        )
+        self.commands = Commands(sim, params, cfg.lc_assertive)
+        self.recorder = Recorder()
+        self.counters = Counters()
+        self.dt = sim.step_length_s
+        self.cycle: Cycle | None = None
+        self.cycles: list[Cycle] = []
+        self.ramp = RampBook()
+        self.runner = CycleRunner(
+            sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
+        )
+        self._next_queue_check = 0.0
+        self._head_since: tuple[str, float] | None = None  # queue head, first seen when
+        self._ready_since: tuple[str, float] | None = None  # head, since when a cycle is due
+
+    def _reachable(self, plan: Plan) -> bool:
+        v_c = plan.v_c_kmh / KMH_PER_MPS
+        return self.cfg.wp_to_mp_m >= v_c**2 / (2 * self.a_launch)
+
+    # -- the per-step entry point ------------------------------------------------------------
+    def step(self) -> None:
+        t = self.sim.time_s
+        self.planner.observe_step(t, self.sim)
+        self._admit()
+        if t + dec.TIME_EPS_S >= self._next_queue_check:
+            # registration runs during cycles too, so a queue that moves up after a release
+            # is counted and the next request can follow the previous cycle at once
+            self._next_queue_check = t + self.cfg.queue_check_every_s
+            queue, blocked = self._queue()
+            if self.cycle is None:
+                self._maybe_request(t, queue, blocked)
+            else:
+                self.planner.observe_cycle(self.cycle, self.sim)
+        if self.cycle is not None and not self.runner.advance(self.cycle, t, self.sim.watched()):
+            self.cycle = None
+
+    def close(self) -> None:
+        """End of run: an unfinished cycle ends cleanly, logged as aborted."""
+        if self.cycle is not None:
+            ending = Ending(Outcome.ABORTED, Abort.END_OF_RUN.value)
+            self.runner.end(self.cycle, ending, self.sim.time_s)
+            self.cycle = None
+
+    # -- the ramp queue and requests ------------------------------------------------------
+    def _admit(self) -> None:
+        """Every ramp CAV gets a stop at the WP; human drivers are only noted."""
+        for veh in self.sim.departed():
+            if self.sim.vehicle_type(veh) == HUMAN_TYPE_ID:
+                self.ramp.human.add(veh)
+            elif self.sim.depart_edge(veh) == site.RAMP_EDGE:
+                if self.counters.flushed:
+                    self.counters.flushed += 1  # the controller has stood down: drive on
+                else:
+                    self.commands.queue_at_wp(veh, self.cfg.wp_pos_m)
+
+    def _queue(self) -> tuple[Queue, bool]:
+        """The registered queue head first, and whether a human driver closed it."""
+        scan = dec.scan_queue(
+            self.sim.lane_states(RAMP_LANE),
+            self.cfg.wp_pos_m,
+            self.ramp.registered,
+            self.ramp.released,
+            self.ramp.human,
+        )
+        for veh, _ in scan.queue:
+            self.ramp.registered.setdefault(veh, self.sim.time_s)
+        claimed = self.cycle.queue if self.cycle is not None else ()
+        run = dec.closed_run_to_let_go(scan, claimed, self.cycle is not None, self.cfg.min_platoon)
+        if run:
+            for veh in run:
+                self._let_go(veh)
+            self.counters.short_runs_let_go += len(run)
+            return [(v, st) for v, st in scan.queue if v in claimed], False
+        return list(scan.queue), scan.blocked and not scan.approaching
+
+    def _maybe_request(self, t: float, queue: Queue, blocked: bool) -> None:
+        if not queue:
+            self._head_since = None
+            return
+        self.active = self.planner.next_plan(t, self.active, self.cycles)
+        head = queue[0][0]
+        if self._head_since is None or self._head_since[0] != head:
+            self._head_since = (head, t)
+        demand_over = t >= self.cfg.demand_end_s
+        n_wanted = self.strategy.request.size(
+            len(queue), self.active, t - self._head_since[1], demand_over, blocked, self.cfg
+        )
+        if n_wanted is None:
+            self._ready_since = None
+            return
+        if self._ready_since is None or self._ready_since[0] != head:
+            self._ready_since = (head, t)  # from now on a cycle is due: look for F
+        if self._appoint(t, queue[:n_wanted]):
+            self._ready_since = None
+            if n_wanted < self.active.n and blocked:
+                self.counters.blocked_requests += 1
+        elif t - self._ready_since[1] > self.cfg.max_hold_s:
+            for veh, _ in queue:  # no F qualified all this time: drive on by itself
+                self._let_go(veh)
+            self.counters.given_up += len(queue)
+            self._head_since = self._ready_since = None
+        elif demand_over and not self._candidates():
+            self._flush(queue)
+
+    def _let_go(self, veh: str) -> None:
+        self.commands.let_go(veh)
+        self.ramp.released.add(veh)
+
+    def _flush(self, queue: Queue) -> None:
+        """After the demand no mainline vehicle is left to facilitate: the waiting ramp
+        vehicles drive on by themselves, and later ones are no longer stopped."""
+        for veh in self.sim.lane_vehicles(RAMP_LANE):
+            if veh not in self.ramp.human and veh not in self.ramp.released:
+                self._let_go(veh)
+        self.counters.flushed = max(1, len(queue))
+
+    def _candidates(self) -> list[tuple[str, float]]:
+        """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
+        sc_x, out = self.active.sc_x, []
+        for s in site.sections_overlapping(
+            sc_x - dec.CANDIDATE_WINDOW_M, sc_x + dec.CANDIDATE_WINDOW_M
+        ):
+            if s.x1 > site.MP_X:
+                continue
+            out += [
+                (veh, s.x0 + st.pos_m)
+                for veh, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+                if veh not in self.ramp.human
+            ]
+        out.sort(key=lambda vx: -vx[1])
+        return out
+
+    def _appoint(self, t: float, queue: Queue) -> bool:
+        """Start a cycle if a fitting facilitating vehicle is there now; False if not."""
+        rule = self.strategy.appointment
+        pick = rule.candidate(self._candidates(), self.active, self.params.v_o_mps, self.cfg)
+        f_state = self.sim.state(pick[0]) if pick is not None else None
+        if f_state is None:
+            return False
+        f, x_f = pick
+        lead = self.sim.leader(f, site.MP_X - x_f + dec.LEADER_REACH_M)
+        leader = None
+        if lead is not None:
+            l_state = self.sim.state(lead[0])
+            x_l = x_f + lead[1] + self.params.length_m
+            leader = dec.LeaderSeen(lead[0], x_l, l_state.speed_mps if l_state else None)
+        a = rule.appoint(
+            t, len(queue), f, x_f, f_state.speed_mps, leader, self.active, site.MP_X, self.cfg
+        )
+        if a is None:
+            return False
+        self._start_cycle(t, a, tuple(v for v, _ in queue))
+        return True
+
+    def _start_cycle(self, t: float, a: Appointment, queue: tuple[str, ...]) -> None:
+        banned = self.commands.ban_right_changes(ban_lanes(self.active.sc_x, site.EM_X))
+        c = Cycle(
+            cycle_id=len(self.cycles) + 1,
+            t_request=t,
+            n_planned=len(queue),
+            appointment=a,
+            plan=self.active,
+            lc_mode_before=self.commands.take_facilitating(a.facilitating),
+            banned=banned,
+            queue=queue,
+        )
+        self.commands.watch([a.facilitating] + ([a.leader] if a.leader else []))
+        if c.cycle_id <= self.cfg.trace_cycles:
+            c.followers = self._followers(a.facilitating)
+            self.commands.watch(c.followers)
+        self.cycle = c
+        self.cycles.append(c)
+
+    def _followers(self, veh: str) -> tuple[str, ...]:
+        out = []
+        for _ in range(self.cfg.trace_followers):
+            nxt = self.sim.follower(veh, dec.NEIGHBOUR_REACH_M)
+            if nxt is None:
+                break
+            veh = nxt[0]
+            out.append(veh)
+        return tuple(out)
+
+    # -- results ----------------------------------------------------------------------------
+    def cycle_table(self) -> pd.DataFrame:
+        return cycle_table(self.cycles, self.planner.watches_changes)
+
+    def member_table(self) -> pd.DataFrame:
+        return member_table(self.cycles)
+
+    def trace_table(self) -> pd.DataFrame:
+        return self.recorder.trace_table()
+
+    def plan_table(self) -> pd.DataFrame:
+        return pd.DataFrame(self.planner.log)
+
+    def summary(self) -> dict:
+        self.counters.humans_seen = len(self.ramp.human)
+        log = self.planner.log
+        return {
+            **cycle_summary(self.cycles, self.counters),
+            "v_c_kmh": self.plan.v_c_kmh,
+            "d_m": self.plan.d_m,
+            "n": self.plan.n,
+            "wp_to_mp_m": self.cfg.wp_to_mp_m,
+            "plan_mode": self.planner.mode,
+            "plan_changes": sum(r["action"] == "changed" for r in log),
+            "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
+        }

@@ -1,0 +1,313 @@
+"""The controller's decisions as pure functions over states: no simulator, no side effects.
+
+Each takes what the controller has read (vehicle states, the plan in use, times) and returns
+what to do; :mod:`comc_sumo.controller.core` reads the simulation, calls these and applies
+their answers through :mod:`comc_sumo.controller.commands`. Times in s, positions in m on the
+mainline coordinate of :mod:`comc_sumo.site`, speeds in m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Container, Iterable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from comc_sumo.controller.simulator import VehicleState
+from comc_sumo.controller.state import Appointment, PlanInUse
+from comc_sumo.params import S_PER_H
+from comc_sumo.trajectory import arrival_if_changing_now, speed_change_distance_m
+
+# Thresholds, each named once.
+QUEUE_SPEED_MPS = 1.0  # slower than this behind the WP: the vehicle has joined the queue
+WP_SLACK_M = 1.0  # a vehicle stopped at the WP may stand this far past it
+MIN_SPEED_MPS = 0.1  # floor of a speed that a time-to-arrival divides by
+CANDIDATE_WINDOW_M = 400.0  # F is looked for this far either side of SC
+LEADER_REACH_M = 50.0  # L is looked for up to this far beyond MP
+NEIGHBOUR_REACH_M = 300.0  # range of leader / follower look-ups around a member
+FOLLOWER_REACH_EXTRA_M = 200.0  # beyond the platoon's length, when looking for F behind it
+ACCEL_LANE_END_MARGIN_M = 15.0  # a member this close to the acceleration lane's end failed
+TIME_EPS_S = 1e-9  # float slack in comparisons of simulated times
+SLOT_EPS = 1e-9  # float slack when counting how many headways a gap holds
+
+
+@dataclass(frozen=True)
+class QueueScan:
+    """The ramp behind the WP, head first: who waits, who is still coming, who closes it."""
+
+    queue: tuple[tuple[str, VehicleState], ...]  # the registered prefix, without holes
+    approaching: tuple[str, ...]  # CAVs behind the queue still moving up
+    blocked: bool  # a human-driven vehicle stands behind: nobody else can join
+
+
+def scan_queue(
+    ramp: Iterable[tuple[str, VehicleState]],
+    wp_pos_m: float,
+    registered: Container[str],
+    released: Container[str],
+    human: Container[str],
+) -> QueueScan:
+    """Order the ramp's vehicles from the WP back and split them into queue and approaching.
+
+    A CAV is in the queue once it has crawled (below ``QUEUE_SPEED_MPS``) behind the WP, and
+    stays in it while the queue moves up after a release; the ramp has one lane, so the order
+    by position is the order of arrival. Released vehicles drive on by themselves and are
+    skipped; a human-driven vehicle ends the scan (it is never stopped, but waits behind).
+    """
+    on_ramp = sorted(
+        ((veh, st) for veh, st in ramp if st.pos_m <= wp_pos_m + WP_SLACK_M),
+        key=lambda vs: -vs[1].pos_m,
+    )
+    queue: list[tuple[str, VehicleState]] = []
+    approaching: list[str] = []
+    blocked = False
+    for veh, st in on_ramp:
+        if veh in released:
+            continue
+        if veh in human:
+            blocked = True
+            break
+        if not approaching and (veh in registered or st.speed_mps < QUEUE_SPEED_MPS):
+            queue.append((veh, st))
+        else:
+            approaching.append(veh)
+    return QueueScan(tuple(queue), tuple(approaching), blocked)
+
+
+def closed_run_to_let_go(
+    scan: QueueScan, claimed: Container[str], cycle_running: bool, min_platoon: int
+) -> tuple[str, ...]:
+    """The CAVs ahead of a human driver that drive on uncontrolled (none: keep them).
+
+    The run is complete once a human driver closes it. Too short to be worth a cycle, or
+    closed while another cycle runs (waiting would hold the human driver and everyone behind
+    for a whole cycle more), it drives on; vehicles a running cycle claimed stay with it.
+    """
+    if not scan.blocked:
+        return ()
+    run = tuple(v for v, _ in scan.queue if v not in claimed) + scan.approaching
+    if run and (len(run) < min_platoon or cycle_running):
+        return run
+    return ()
+
+
+def request_size(
+    queued: int,
+    n: int,
+    waited_s: float,
+    lam_vps: float,
+    max_wait_factor: float,
+    demand_over: bool,
+    blocked: bool,
+) -> int | None:
+    """How many vehicles a request asks for now, or None when it should wait.
+
+    n when n wait. Fewer when nobody else can come (the demand has ended, or a human driver
+    closed the queue) or when the head has waited ``max_wait_factor`` n / lambda.
+    """
+    if queued >= n:
+        return n
+    starving = waited_s > max_wait_factor * n / lam_vps
+    return queued if (demand_over or starving or blocked) else None
+
+
+def speed_change_margin_m(v_o_mps: float, v_c_mps: float, rate_mps2: float) -> float:
+    """How much earlier F reaches MP on a ramp of ``rate`` than on (17)'s step change: the
+    extra distance upstream of SC that an appointed F needs to still arrive at t_F."""
+    return (v_o_mps - v_c_mps) ** 2 / (2 * rate_mps2)
+
+
+def first_upstream(
+    candidates: Sequence[tuple[str, float]], limit_x: float
+) -> tuple[str, float] | None:
+    """The first candidate (downstream first) at or upstream of ``limit_x``."""
+    return next(((v, x) for v, x in candidates if x <= limit_x), None)
+
+
+@dataclass(frozen=True)
+class LeaderSeen:
+    """L as read at the request: its id, front position and speed (None: not readable)."""
+
+    veh: str
+    x_m: float
+    speed_mps: float | None
+
+
+def time_to_point(t: float, x: float, speed_mps: float, x_target: float) -> float:
+    """When a vehicle at x reaches x_target at its present speed."""
+    return t + (x_target - x) / max(speed_mps, MIN_SPEED_MPS)
+
+
+def appoint(
+    t: float,
+    n: int,
+    f: str,
+    x_f: float,
+    v_f: float,
+    leader: LeaderSeen | None,
+    plan: PlanInUse,
+    *,
+    mp_x: float,
+    rate_mps2: float,
+    margin_s: float,
+) -> Appointment | None:
+    """Appoint F if its leader's gap at MP will hold the platoon (plan assumption 7).
+
+    t_F = t + d / v_C is what (17) implies for any P_f <= d v_f / v_C; a vehicle further
+    upstream cannot make it even without slowing, so it aims at its earliest arrival at v_C
+    (braking as late as possible). The gap holds n when t_F - t_L >= (n + 1) h_C + margin;
+    None means this F would not get the gap the plan assumes: wait.
+    """
+    if v_f <= plan.v_c_mps:
+        return None
+    v_c = plan.v_c_mps
+    p_f = mp_x - x_f
+    late_brake_m = (v_f**2 - v_c**2) / (2 * rate_mps2)
+    earliest = t + (p_f - late_brake_m) / v_f + (v_f - v_c) / rate_mps2
+    t_f = max(t + plan.d_m / v_c, earliest)
+    t_l = -math.inf
+    if leader is not None and leader.speed_mps is not None and leader.x_m < mp_x:
+        t_l = time_to_point(t, leader.x_m, leader.speed_mps, mp_x)
+    if t_f - t_l < (n + 1) * plan.h_c_s + margin_s:
+        return None
+    return Appointment(
+        facilitating=f,
+        leader=leader.veh if leader is not None else "",
+        p_f_m=p_f,
+        v_f_mps=v_f,
+        d_star_m=speed_change_distance_m(plan.d_m, p_f, v_f, v_c),
+        t_f_target=t_f,
+        t_l_pred=t_l,
+    )
+
+
+def facilitating_brakes_now(
+    t: float,
+    x_f: float,
+    v_f: float,
+    t_target: float,
+    plan: PlanInUse,
+    *,
+    mp_x: float,
+    rate_mps2: float,
+    dt: float,
+) -> bool:
+    """F keeps its speed until braking now brings it to MP at t_F (or it is already slow)."""
+    eta = arrival_if_changing_now(t, x_f, v_f, mp_x, plan.v_c_mps, rate_mps2)
+    return eta <= t_target + dt / 2 or v_f <= plan.v_c_mps
+
+
+def release_is_due(
+    t: float,
+    t_f_pred: float,
+    n_planned: int,
+    x_head: float,
+    plan: PlanInUse,
+    *,
+    mp_x: float,
+    a_launch_mps2: float,
+    dt: float,
+) -> bool:
+    """Release when the head, launched now from rest, is just in time for its slot."""
+    run_up_s = (mp_x - x_head) / plan.v_c_mps + plan.v_c_mps / (2 * a_launch_mps2)
+    t_first_due = t_f_pred - n_planned * plan.h_c_s
+    return t + dt / 2 >= t_first_due - run_up_s
+
+
+def release_size(gap_s: float, h_c_s: float, n_planned: int) -> int:
+    """How many vehicles a gap of ``gap_s`` holds at headway h_C (one h_C ahead of F)."""
+    if not math.isfinite(gap_s):
+        return n_planned
+    return min(n_planned, math.floor(gap_s / h_c_s - 1 + SLOT_EPS))
+
+
+def ready_to_launch(states: Sequence[VehicleState | None], ramp_edge: str) -> int:
+    """How many of the queue's first vehicles are still on the ramp, in a row."""
+    return next(
+        (k for k, st in enumerate(states) if st is None or st.edge != ramp_edge), len(states)
+    )
+
+
+def launch_position(x: float, speed_mps: float, stop_decel_mps2: float) -> float:
+    """Where a member still moving up in the queue comes to rest (it launches from there)."""
+    return x + speed_mps**2 / (2 * stop_decel_mps2)
+
+
+def due_times(t_f_pred: float, k_rel: int, h_c_s: float) -> list[float]:
+    """When member k (0 = first) is due at MP: t_F - (k_rel - k) h_C."""
+    return [t_f_pred - (k_rel - k) * h_c_s for k in range(k_rel)]
+
+
+class MemberStatus(Enum):
+    DRIVING = "driving"  # still on the ramp or the acceleration lane
+    MERGED = "merged"  # on a mainline lane
+    STUCK = "stuck"  # at the acceleration lane's end: failed
+
+
+def member_status(
+    on_mainline_section: bool, on_through_lane: bool, x: float | None, merge_end_x: float
+) -> MemberStatus:
+    """A released member's situation this step."""
+    if on_mainline_section and on_through_lane:
+        return MemberStatus.MERGED
+    if on_mainline_section and x > merge_end_x - ACCEL_LANE_END_MARGIN_M:
+        return MemberStatus.STUCK
+    return MemberStatus.DRIVING
+
+
+def nearest_behind(
+    others: Iterable[tuple[str, float, float]], x: float, exclude: str
+) -> tuple[str, float, float] | None:
+    """Of (id, x, speed) rows, the one nearest behind x (the first of equals)."""
+    best = None
+    for other, x_o, speed in others:
+        if other != exclude and x_o < x and (best is None or x_o > best[1]):
+            best = (other, x_o, speed)
+    return best
+
+
+def merged_in_gap(
+    new_leader: str,
+    new_follower: str,
+    time_gaps_s: Iterable[float],
+    ahead: set[str],
+    behind: set[str],
+    has_leader: bool,
+    min_time_gap_s: float,
+) -> bool:
+    """A member merged in the gap when its new leader is L or an earlier member (or, with
+    no L, anyone not behind it), its new follower a later member or F, and both
+    bumper-to-bumper time gaps are at least ``min_time_gap_s`` (unknown gaps pass)."""
+    ok_leader = new_leader in ahead or (not has_leader and new_leader not in behind)
+    ok_follower = new_follower in behind
+    gaps_ok = all(math.isnan(g) or g >= min_time_gap_s for g in time_gaps_s)
+    return ok_leader and ok_follower and gaps_ok
+
+
+def timed_out(t: float, t_request: float, plan: PlanInUse, timeout_s: float) -> bool:
+    """A cycle may take d / v_C plus ``timeout_s`` from its request."""
+    return t - t_request > plan.d_m / plan.v_c_mps + timeout_s
+
+
+def rho_estimate(
+    recent: Iterable[tuple[int, float]],
+    q_m_vph_per_lane: float,
+    capacity_inner_vph: float,
+    planned_rho: float,
+    *,
+    min_cycle_time_s: float,
+    min_rho: float,
+) -> float:
+    """Realised rho over recent cycles given as (outer -> inner changes, cycle seconds).
+
+    Changes per hour of cycle time over the spare inner capacity C - q_m (the definition
+    ``measure.realised_rho`` applies afterwards); the planned rho until the cycles add up to
+    ``min_cycle_time_s`` or when the inner lane has no spare room; floored at ``min_rho``.
+    """
+    recent = list(recent)
+    seconds = sum(d for _, d in recent)
+    spare = capacity_inner_vph - q_m_vph_per_lane
+    if seconds < min_cycle_time_s or spare <= 0:
+        return planned_rho
+    rho = sum(n for n, _ in recent) / (seconds / S_PER_H) / spare
+    return min(1.0, max(min_rho, rho))

@@ -1,0 +1,159 @@
+"""Where the controller's plan (n, d, v_C) comes from: fixed, or re-solved online.
+
+A planner observes the simulation (``observe_step`` every step, ``observe_cycle`` at the
+queue checks while a cycle runs) and answers ``next_plan`` before each request; a running
+cycle keeps the plan it started with.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+from comc_sumo import site
+from comc_sumo.controller.decisions import TIME_EPS_S, rho_estimate
+from comc_sumo.controller.simulator import Simulator
+from comc_sumo.controller.state import Cycle, PlanInUse
+from comc_sumo.errors import ParameterError
+from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
+from comc_sumo.params import S_PER_H, ModelParams
+from comc_sumo.plan import Plan, solve_plan
+
+PLAN_MODES = ("fixed", "adaptive")
+
+
+class Planner(Protocol):
+    mode: str
+    watches_changes: bool  # records outer -> inner changes per cycle
+    log: list[dict]  # one row per change or fallback (``plans.csv``)
+
+    def observe_step(self, t: float, sim: Simulator) -> None: ...
+    def observe_cycle(self, cycle: Cycle, sim: Simulator) -> None: ...
+    def next_plan(self, t: float, current: PlanInUse, cycles: Sequence[Cycle]) -> PlanInUse: ...
+
+
+class FixedPlanner:
+    """The plan of the scenario's demand, for the whole run (the study's setting)."""
+
+    mode = "fixed"
+    watches_changes = False
+
+    def __init__(self) -> None:
+        self.log: list[dict] = []
+
+    def observe_step(self, t: float, sim: Simulator) -> None:
+        pass
+
+    def observe_cycle(self, cycle: Cycle, sim: Simulator) -> None:
+        pass
+
+    def next_plan(self, t: float, current: PlanInUse, cycles: Sequence[Cycle]) -> PlanInUse:
+        return current
+
+
+class AdaptivePlanner:
+    """Re-solves the plan for the demand the controller's own detectors saw.
+
+    Upstream counts over both lanes at x = 500 m and ramp counts near its start, per 60 s
+    interval, over a rolling ``window_s``; rho is the realised one: outer -> inner changes on
+    SC..MP seen while the window's cycles ran (``decisions.rho_estimate``). No feasible plan:
+    the last one is kept and that is logged once.
+    """
+
+    mode = "adaptive"
+    watches_changes = True
+
+    def __init__(
+        self,
+        params: ModelParams,
+        usable: Callable[[Plan], bool],
+        *,
+        window_s: float,
+        min_rho_cycle_time_s: float,
+        min_rho: float,
+    ) -> None:
+        self.params = params
+        self.usable = usable  # the controller's own check (the WP run-up reaches v_C)
+        self.window_s = window_s
+        self.min_rho_cycle_time_s = min_rho_cycle_time_s
+        self.min_rho = min_rho
+        self.log: list[dict] = []
+        self._counts: deque[tuple[int, int]] = deque(
+            maxlen=max(1, round(window_s / COUNT_PERIOD_S))
+        )
+        self._next_count = COUNT_PERIOD_S + 1e-6  # read each interval once it is complete
+
+    def observe_step(self, t: float, sim: Simulator) -> None:
+        if t + TIME_EPS_S < self._next_count:
+            return
+        self._next_count += COUNT_PERIOD_S
+        up0, up1, ramp = sim.loop_counts(CONTROL_LOOPS)
+        self._counts.append((up0 + up1, ramp))
+
+    def observe_cycle(self, cycle: Cycle, sim: Simulator) -> None:
+        """Who changed from the outer to the inner lane on SC..MP since the cycle began."""
+        for s in site.sections_overlapping(cycle.plan.sc_x, site.MP_X):
+            if s.x1 > site.MP_X:
+                continue
+            cycle.changed_in.update(
+                v for v in sim.lane_vehicles(s.lane_id(s.inner_lane)) if v in cycle.seen_outer
+            )
+            cycle.seen_outer.update(sim.lane_vehicles(s.lane_id(s.outer_lane)))
+
+    def next_plan(self, t: float, current: PlanInUse, cycles: Sequence[Cycle]) -> PlanInUse:
+        if not self._counts:
+            return current
+        hours = len(self._counts) * COUNT_PERIOD_S / S_PER_H
+        q_m = sum(c[0] for c in self._counts) / 2 / hours  # per lane
+        q_r = sum(c[1] for c in self._counts) / hours
+        recent = [
+            (len(c.changed_in), c.t_end - c.t_request)
+            for c in cycles
+            if c.phase.is_over and t - c.t_end <= self.window_s
+        ]
+        rho = rho_estimate(
+            recent,
+            q_m,
+            self.params.capacity_inner_vph,
+            self.params.rho,
+            min_cycle_time_s=self.min_rho_cycle_time_s,
+            min_rho=self.min_rho,
+        )
+        row = {"time_s": t, "q_m_est_vph_per_lane": q_m, "q_r_est_vph": q_r, "rho_est": rho}
+        result = solve_plan(q_m, q_r, rho=rho, params=self.params) if q_m > 0 and q_r > 0 else None
+        if isinstance(result, Plan) and self.usable(result):
+            if (result.v_c_kmh, result.d_m, result.n) == (current.v_c_kmh, current.d_m, current.n):
+                return current
+            row.update(action="changed", v_c_kmh=result.v_c_kmh, d_m=result.d_m, n=result.n)
+            self.log.append(row)
+            return PlanInUse.of(result, self.params, site.MP_X)
+        if self.log and self.log[-1]["action"] == "fallback":
+            return current  # said once until the estimate has a plan again
+        reason = result.reason if result is not None else "no flow counted"
+        row.update(action="fallback", v_c_kmh=current.v_c_kmh, d_m=current.d_m, n=current.n)
+        row["reason"] = f"kept the last feasible plan: {reason}"
+        self.log.append(row)
+        return current
+
+
+def make_planner(
+    mode: str,
+    params: ModelParams,
+    usable: Callable[[Plan], bool],
+    *,
+    window_s: float,
+    min_rho_cycle_time_s: float,
+    min_rho: float,
+) -> Planner:
+    if mode == "fixed":
+        return FixedPlanner()
+    if mode == "adaptive":
+        return AdaptivePlanner(
+            params,
+            usable,
+            window_s=window_s,
+            min_rho_cycle_time_s=min_rho_cycle_time_s,
+            min_rho=min_rho,
+        )
+    raise ParameterError(f"plan mode {mode!r}: give one of {PLAN_MODES}")

@@ -1,0 +1,238 @@
+"""A running cycle, phase by phase: steer F, release the platoon, watch the merges, end.
+
+:class:`CycleRunner` has one handler per phase; each returns the next phase, or an
+:class:`~comc_sumo.controller.state.Ending`, and every way out of a cycle goes through
+:meth:`CycleRunner.end`, so nothing is left banned, slowed or held.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+from comc_sumo import site
+from comc_sumo.controller import decisions as dec
+from comc_sumo.controller.commands import Commands
+from comc_sumo.controller.recorder import Recorder
+from comc_sumo.controller.simulator import Simulator, VehicleState
+from comc_sumo.controller.state import Abort, Cycle, Ending, Member, Outcome, Phase, RampBook
+from comc_sumo.controller.strategy import Strategy
+from comc_sumo.params import ModelParams
+from comc_sumo.trajectory import launch_to_arrive, speed_change, tracking_speed
+
+States = Mapping[str, VehicleState]
+
+
+class CycleRunner:
+    def __init__(
+        self,
+        sim: Simulator,
+        commands: Commands,
+        params: ModelParams,
+        cfg,
+        strategy: Strategy,
+        ramp: RampBook,
+        recorder: Recorder,
+        a_launch_mps2: float,
+    ) -> None:
+        self.sim, self.commands, self.params, self.cfg = sim, commands, params, cfg
+        self.strategy, self.ramp, self.recorder = strategy, ramp, recorder
+        self.a_launch = a_launch_mps2
+        self.dt = sim.step_length_s
+        self._next_trace = 0.0
+        self._handlers = {
+            Phase.FACILITATING: self._facilitating,
+            Phase.RELEASED: self._merging,
+            Phase.MERGING: self._merging,
+        }
+
+    def advance(self, c: Cycle, t: float, states: States) -> bool:
+        """One step of the cycle; True while it runs on."""
+        f_state = states.get(c.facilitating)
+        if f_state is None:
+            return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
+        x_f = site.mainline_x(f_state.edge, f_state.pos_m)
+        self._note_crossings(c, t, states, x_f)
+        t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
+        nxt = self._handlers[c.phase](c, t, t_f_pred, states)
+        if isinstance(nxt, Ending):
+            return self.end(c, nxt, t)
+        c.phase = nxt
+        if dec.timed_out(t, c.t_request, c.plan, self.cfg.cycle_timeout_s):
+            return self.end(c, Ending(Outcome.ABORTED, Abort.TIMEOUT.value), t)
+        if c.cycle_id <= self.cfg.trace_cycles and t + dec.TIME_EPS_S >= self._next_trace:
+            self._next_trace = t + self.cfg.trace_every_s
+            self.recorder.record_trace(c, t, states)
+        return True
+
+    def _note_crossings(self, c: Cycle, t: float, states: States, x_f: float) -> None:
+        if math.isnan(c.t_pass_d_star) and x_f >= site.MP_X - c.appointment.d_star_m:
+            c.t_pass_d_star = t
+        if math.isnan(c.t_f_mp) and x_f >= site.MP_X:
+            speed = max(states[c.facilitating].speed_mps, dec.MIN_SPEED_MPS)
+            c.t_f_mp = t - (x_f - site.MP_X) / speed
+        if c.leader and math.isnan(c.t_l_mp):
+            l_state = states.get(c.leader)
+            if l_state is not None:
+                x_l = site.mainline_x(l_state.edge, l_state.pos_m)
+                if x_l is not None and x_l >= site.MP_X:
+                    c.t_l_mp = t - (x_l - site.MP_X) / max(l_state.speed_mps, dec.MIN_SPEED_MPS)
+
+    def _steer_facilitating(self, c: Cycle, t: float, x_f: float, st: VehicleState) -> float:
+        """Brake F when braking now meets t_F, then track the reference; returns F's ETA."""
+        v_c, rate = c.plan.v_c_mps, self.cfg.speed_change_rate_mps2
+        if c.f_ref is None:
+            t_target = c.appointment.t_f_target
+            if not dec.facilitating_brakes_now(
+                t, x_f, st.speed_mps, t_target, c.plan, mp_x=site.MP_X, rate_mps2=rate, dt=self.dt
+            ):
+                return t_target
+            c.f_ref, c.t_brake = speed_change(t, x_f, st.speed_mps, v_c, rate), t
+        # F holds v_C until the platoon has merged (the cycle's end releases it)
+        tau = self.cfg.tracking_tau_s
+        v_cmd = tracking_speed(c.f_ref, t, x_f, self.dt, tau, self.params.v_o_mps)
+        self.commands.steer(c.facilitating, v_cmd)
+        if not math.isnan(c.t_f_mp):
+            return c.t_f_mp
+        lag_s = (c.f_ref.x(t) - x_f) / v_c
+        return c.f_ref.time_at(site.MP_X) + max(lag_s, 0.0)
+
+    # -- FACILITATING: wait for the release time, then size and launch the platoon ---------
+    def _facilitating(self, c: Cycle, t: float, t_f_pred: float, states: States):
+        head = self.sim.state(c.queue[0])
+        if head is None:
+            return Ending(Outcome.ABORTED, Abort.HEAD_LEFT.value)
+        x_head = site.mainline_x(head.edge, head.pos_m)
+        policy = self.strategy.release
+        if not policy.is_due(
+            t, t_f_pred, c.n_planned, x_head, c.plan, site.MP_X, self.a_launch, self.dt
+        ):
+            return Phase.FACILITATING
+        gap = t_f_pred - self._leader_eta(c, t, states)  # from L's actual state
+        k_rel = policy.size(gap, c.plan, c.n_planned)
+        c.gap_pred_at_release_s = gap
+        if k_rel < 1:
+            return Ending(Outcome.ABORTED, f"{Abort.GAP_NOT_FORMED.value} ({gap:.2f} s predicted)")
+        if k_rel < c.n_planned:
+            c.reason = f"released {k_rel} of {c.n_planned}: gap {gap:.2f} s"
+        states_now = [self.sim.state(veh) for veh in c.queue[:k_rel]]
+        k_rel = dec.ready_to_launch(states_now, site.RAMP_EDGE)
+        if k_rel < 1:
+            return Ending(Outcome.ABORTED, Abort.PLATOON_LEFT.value)
+        c.t_release, c.t_f_pred_at_release, c.n_released = t, t_f_pred, k_rel
+        dues = policy.due_times(t_f_pred, k_rel, c.plan)
+        for k, (veh, st, due) in enumerate(
+            zip(c.queue[:k_rel], states_now[:k_rel], dues, strict=True)
+        ):
+            self._launch(c, k, veh, st, due)
+        return Phase.RELEASED
+
+    def _leader_eta(self, c: Cycle, t: float, states: States) -> float:
+        """When L passes (or passed) MP; -inf without a leader."""
+        t_l = c.t_l_mp
+        if c.leader and math.isnan(t_l):
+            l_state = states.get(c.leader)
+            if l_state is not None:
+                x_l = site.mainline_x(l_state.edge, l_state.pos_m)
+                t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.MP_X)
+        return -math.inf if math.isnan(t_l) else t_l
+
+    def _launch(self, c: Cycle, k: int, veh: str, st: VehicleState, due: float) -> None:
+        # a member still moving up in the queue is held from now and launches where it stops
+        x = site.mainline_x(st.edge, st.pos_m)
+        x0 = dec.launch_position(x, st.speed_mps, self.cfg.stop_decel_mps2)
+        t_reg = self.ramp.registered.pop(veh, math.nan)
+        self.ramp.released.add(veh)
+        ref = launch_to_arrive(x0, site.MP_X, due, c.plan.v_c_mps, self.a_launch)
+        m = Member(veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg)
+        m.accel_before = self.commands.launch(veh)
+        c.members.append(m)
+
+    # -- RELEASED / MERGING: steer the members until each has merged or failed --------------
+    def _merging(self, c: Cycle, t: float, t_f_pred: float, states: States):
+        shift = t_f_pred - c.t_f_pred_at_release  # the schedule moves with F's arrival
+        phase = c.phase
+        for m in c.members:
+            if m.settled:
+                continue
+            st = states.get(m.veh)
+            if st is None:
+                m.failed = True
+                continue
+            section = site.SECTION_BY_EDGE.get(st.edge)
+            x = site.mainline_x(st.edge, st.pos_m)
+            on_main = section is not None
+            status = dec.member_status(
+                on_main, on_main and st.lane >= section.outer_lane, x, site.MERGE_END_X
+            )
+            if status is dec.MemberStatus.MERGED:
+                self._record_merge(c, m, t, x)
+                phase = Phase.MERGING
+            elif status is dec.MemberStatus.STUCK:
+                m.failed = True
+                self.commands.hand_back(m)
+            else:
+                v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
+                v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
+                self.commands.steer(m.veh, v)
+        if all(m.settled for m in c.members) and not math.isnan(c.t_f_mp):
+            # done once F has passed MP too: F keeps the slot and the gap is measured
+            ok = all(m.in_gap for m in c.members)
+            return Ending(Outcome.COMPLETED if ok else Outcome.PARTIAL)
+        return phase
+
+    def _record_merge(self, c: Cycle, m: Member, t: float, x: float) -> None:
+        m.merged, m.t_merge, m.x_merge = True, t, x
+        speed = max(self.sim.state(m.veh).speed_mps, dec.MIN_SPEED_MPS)
+        lead = self.sim.leader(m.veh, dec.NEIGHBOUR_REACH_M)
+        if lead is not None:
+            m.new_leader, m.gap_leader_s = lead[0], lead[1] / speed
+        # F can be n cooperative headways behind the first member: look along the outer lane
+        reach_m = (c.n_released + 2) * c.plan.h_c_s * c.plan.v_c_mps + dec.FOLLOWER_REACH_EXTRA_M
+        foll = self._outer_lane_follower(m.veh, x, reach_m)
+        if foll is not None:
+            m.new_follower, gap_m, f_speed = foll
+            m.gap_follower_s = gap_m / max(f_speed, dec.MIN_SPEED_MPS)
+        m.in_gap = dec.merged_in_gap(
+            m.new_leader,
+            m.new_follower,
+            (m.gap_leader_s, m.gap_follower_s),
+            ahead={c.leader} | {o.veh for o in c.members if o.k < m.k},
+            behind={c.facilitating} | {o.veh for o in c.members if o.k > m.k},
+            has_leader=bool(c.leader),
+            min_time_gap_s=self.cfg.min_merge_time_gap_s,
+        )
+        self.commands.hand_back(m)
+
+    def _outer_lane_follower(
+        self, veh: str, x: float, range_m: float
+    ) -> tuple[str, float, float] | None:
+        """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
+        rows = [
+            (other, s.x0 + st.pos_m, st.speed_mps)
+            for s in site.sections_overlapping(x - range_m, x)
+            for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+        ]
+        best = dec.nearest_behind(rows, x, exclude=veh)
+        if best is None:
+            return None
+        return best[0], x - self.params.length_m - best[1], best[2]
+
+    # -- every way out ---------------------------------------------------------------------
+    def end(self, c: Cycle, ending: Ending, t: float) -> bool:
+        """End the cycle: lift the ban, release F, hand back every member; returns False."""
+        self.commands.lift_ban(c.banned)
+        if self.sim.state(c.facilitating) is not None:
+            self.commands.release_facilitating(c.facilitating, c.lc_mode_before)
+        for m in c.members:
+            if not m.settled:
+                m.failed = True
+                if self.sim.state(m.veh) is not None:
+                    self.commands.hand_back(m)
+        involved = {c.facilitating, c.leader, *c.followers, *(m.veh for m in c.members)}
+        self.commands.unwatch(v for v in involved if v and self.sim.state(v) is not None)
+        c.outcome = ending.outcome
+        c.reason = "; ".join(r for r in (c.reason, ending.reason) if r)
+        c.phase = Phase.ABORTED if ending.outcome is Outcome.ABORTED else Phase.DONE
+        c.t_end = t
+        return False

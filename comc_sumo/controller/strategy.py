@@ -1,0 +1,152 @@
+"""Strategies: the request policy, the appointment rule and the release policy as objects.
+
+A :class:`Strategy` bundles the three; :data:`STRATEGIES` names them and ``ControllerConfig``
+selects one by name. ``paper`` is the study's cycle as built (spec 1-3, 5) and the default;
+other strategies are added beside it without touching the controller's core. Each policy is
+stateless and decides from what it is given (see :mod:`comc_sumo.controller.decisions`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+from comc_sumo.controller import decisions
+from comc_sumo.controller.state import Appointment, PlanInUse
+from comc_sumo.errors import ParameterError
+
+if TYPE_CHECKING:
+    from comc_sumo.controller.core import ControllerConfig
+
+
+class RequestPolicy(Protocol):
+    def size(
+        self,
+        queued: int,
+        plan: PlanInUse,
+        waited_s: float,
+        demand_over: bool,
+        blocked: bool,
+        cfg: ControllerConfig,
+    ) -> int | None:
+        """How many queued vehicles to request a cycle for now; None: not yet."""
+        ...
+
+
+class AppointmentRule(Protocol):
+    def candidate(
+        self,
+        candidates: Sequence[tuple[str, float]],
+        plan: PlanInUse,
+        v_o_mps: float,
+        cfg: ControllerConfig,
+    ) -> tuple[str, float] | None:
+        """Which outer-lane CAV (id, x) to consider as F, of those near SC (downstream first)."""
+        ...
+
+    def appoint(
+        self,
+        t: float,
+        n: int,
+        f: str,
+        x_f: float,
+        v_f: float,
+        leader: decisions.LeaderSeen | None,
+        plan: PlanInUse,
+        mp_x: float,
+        cfg: ControllerConfig,
+    ) -> Appointment | None:
+        """Start a cycle with this F, or None to wait."""
+        ...
+
+
+class ReleasePolicy(Protocol):
+    def is_due(
+        self,
+        t: float,
+        t_f_pred: float,
+        n_planned: int,
+        x_head: float,
+        plan: PlanInUse,
+        mp_x: float,
+        a_launch_mps2: float,
+        dt: float,
+    ) -> bool: ...
+
+    def size(self, gap_s: float, plan: PlanInUse, n_planned: int) -> int: ...
+
+    def due_times(self, t_f_pred: float, k_rel: int, plan: PlanInUse) -> list[float]: ...
+
+
+class PaperRequest:
+    """n vehicles wait; fewer after the demand, behind a human driver, or when starving."""
+
+    def size(self, queued, plan, waited_s, demand_over, blocked, cfg):
+        return decisions.request_size(
+            queued, plan.n, waited_s, plan.lam_vps, cfg.max_wait_factor, demand_over, blocked
+        )
+
+
+class PaperAppointment:
+    """The first outer-lane CAV upstream of SC with room for a comfortable speed change,
+    if its leader leaves the gap the plan assumes (7)."""
+
+    def candidate(self, candidates, plan, v_o_mps, cfg):
+        margin_m = decisions.speed_change_margin_m(
+            v_o_mps, plan.v_c_mps, cfg.speed_change_rate_mps2
+        )
+        return decisions.first_upstream(candidates, plan.sc_x - margin_m)
+
+    def appoint(self, t, n, f, x_f, v_f, leader, plan, mp_x, cfg):
+        return decisions.appoint(
+            t,
+            n,
+            f,
+            x_f,
+            v_f,
+            leader,
+            plan,
+            mp_x=mp_x,
+            rate_mps2=cfg.speed_change_rate_mps2,
+            margin_s=cfg.appointment_margin_s,
+        )
+
+
+class PaperRelease:
+    """Release when the head is just in time, as many as the predicted gap holds, one h_C
+    apart and the last one h_C ahead of F."""
+
+    def is_due(self, t, t_f_pred, n_planned, x_head, plan, mp_x, a_launch_mps2, dt):
+        return decisions.release_is_due(
+            t, t_f_pred, n_planned, x_head, plan, mp_x=mp_x, a_launch_mps2=a_launch_mps2, dt=dt
+        )
+
+    def size(self, gap_s, plan, n_planned):
+        return decisions.release_size(gap_s, plan.h_c_s, n_planned)
+
+    def due_times(self, t_f_pred, k_rel, plan):
+        return decisions.due_times(t_f_pred, k_rel, plan.h_c_s)
+
+
+@dataclass(frozen=True)
+class Strategy:
+    name: str
+    request: RequestPolicy
+    appointment: AppointmentRule
+    release: ReleasePolicy
+
+
+STRATEGIES: dict[str, Strategy] = {
+    "paper": Strategy("paper", PaperRequest(), PaperAppointment(), PaperRelease()),
+}
+DEFAULT_STRATEGY = "paper"
+
+
+def strategy_named(name: str) -> Strategy:
+    try:
+        return STRATEGIES[name]
+    except KeyError:
+        raise ParameterError(
+            f"unknown strategy {name!r}: give one of {', '.join(STRATEGIES)}"
+        ) from None
