@@ -18,11 +18,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from comc_sumo.batch import run_batch
+from comc_sumo.cases import Case
+from comc_sumo.experiment import RunSpec
 from comc_sumo.plan import solve_plan
-from comc_sumo.plan_cli import max_ramp_flow_sweep
-from comc_sumo.run import RunSpec, prepare_run_files, run_batch, simulate
+from comc_sumo.plan_tables import max_ramp_flow_sweep
 from comc_sumo.scenario import load_scenario
 from comc_sumo.session import sumo_binary
+from comc_sumo.single_run import prepare_run_files, simulate
 
 MODES = {
     # simulated seconds of the coupling runs, repeats, runs per throughput batch and their length
@@ -48,7 +51,7 @@ def coupling(scenario: str, sim_s: float, repeat: int) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeat):
             for case in ("base", "comc"):
-                spec = RunSpec(s, case, 1, sim_s)
+                spec = RunSpec(s, Case.named(case), 1, sim_s)
                 cfg, _ = prepare_run_files(spec, Path(tmp) / case)
                 result = simulate(spec, cfg)
                 walls[case].append(result.wall_s)
@@ -64,7 +67,7 @@ def throughput(n_runs: int, sim_s: float, workers: int) -> float:
     """Runs per minute of a batch of base and CoMC runs of 1C."""
     s = load_scenario("1C")
     specs = [
-        RunSpec(s, case, seed, sim_s)
+        RunSpec(s, Case.named(case), seed, sim_s)
         for seed in range(1, n_runs // 2 + 1)
         for case in ("base", "comc")
     ]

@@ -18,12 +18,12 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.params import ModelParams
-from comc_sumo.plan import NoPlan, Plan, PlanResult, max_ramp_flow, solve_plan
+from comc_sumo.plan import NoPlan, PlanResult, max_ramp_flow, solve_plan
+from comc_sumo.plan_tables import max_ramp_flow_sweep, plan_sweep
 from comc_sumo.scenario import Scenario, load_scenarios
 
 PROG = "python -m comc_sumo.plan"
@@ -209,48 +209,6 @@ def _sweep(args, overrides: dict[str, float | None]) -> int:
         print(_to_text(df[[c for c in keep if c in df]].rename(columns=_TABLE_COLUMNS)))
         print(f"wrote {csv}")
     return 0
-
-
-def max_ramp_flow_sweep(
-    rhos: Sequence[float],
-    q_m_range_vph: tuple[float, float, float] = (1400.0, 2400.0, 10.0),
-    *,
-    w_m: float | None = None,
-    w_r: float | None = None,
-) -> pd.DataFrame:
-    """The study's Fig. 3 as a tidy table: columns q_m_vph_per_lane, rho, max_ramp_flow_vph."""
-    lo, hi, step = q_m_range_vph
-    q_ms = np.round(np.arange(lo, hi + step / 2, step), 6)
-    rows = [
-        {
-            "q_m_vph_per_lane": float(q_m),
-            "rho": rho,
-            "max_ramp_flow_vph": max_ramp_flow(float(q_m), rho=rho, w_m=w_m, w_r=w_r),
-        }
-        for rho in rhos
-        for q_m in q_ms
-    ]
-    return pd.DataFrame(rows)
-
-
-def plan_sweep(
-    axis: str,
-    demands: Sequence[tuple[str, float, float, ModelParams]],
-    overrides: dict[str, float | None],
-) -> pd.DataFrame:
-    """Plans against w_m (0..1 step 0.1, w_r = 1 - w_m) or rho (0..1 step 0.1), one row each."""
-    values = [round(0.1 * i, 1) for i in range(11)]
-    rows = []
-    for label, q_m, q_r, params in demands:
-        for x in values:
-            over = dict(overrides)
-            if axis == "w_m":
-                over.update(w_m=x, w_r=round(1.0 - x, 1))
-            else:
-                over["rho"] = x
-            result: Plan | NoPlan = solve_plan(q_m, q_r, params=params, **over)
-            rows.append({"demand": label, **result.to_dict()})
-    return pd.DataFrame(rows)
 
 
 def _float_list(text: str, flag: str) -> list[float]:

@@ -160,11 +160,11 @@ def plot_speed_contours(
     return path
 
 
-def plot_delay_changes(table: pd.DataFrame, path: Path) -> Path:
-    """The study's Fig. 5: change of mean delay, CoMC vs base, per path and scenario, with the
-    study's change beside ours. ``table`` is report.study_table's output."""
-    comc = table[table["case"] == "comc"].set_index("scenario")
-    base = table[table["case"] == "base"].set_index("scenario")
+def plot_delay_changes(table: pd.DataFrame, path: Path, case: str, base_case: str) -> Path:
+    """The study's Fig. 5: change of mean delay, ``case`` vs ``base_case``, per path and
+    scenario, with the study's change beside ours. ``table`` is report.study_table's output."""
+    comc = table[table["case"] == case].set_index("scenario")
+    base = table[table["case"] == base_case].set_index("scenario")
     scenarios = [s for s in comc.index if s in base.index]
     paths = [("mainline", "tab:blue"), ("ramp", "tab:orange"), ("all", "tab:green")]
     fig, ax = plt.subplots(figsize=(8.0, 4.4), dpi=120)
@@ -186,8 +186,8 @@ def plot_delay_changes(table: pd.DataFrame, path: Path) -> Path:
         )
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(range(len(scenarios)), scenarios)
-    ax.set_ylabel("mean delay, CoMC minus base [s]")
-    ax.set_title("Change of delay with CoMC, per path (below 0: CoMC better)", fontsize=10)
+    ax.set_ylabel(f"mean delay, {case} minus {base_case} [s]")
+    ax.set_title(f"Change of delay with {case}, per path (below 0: {case} better)", fontsize=10)
     ax.legend(fontsize=7, ncol=3)
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()

@@ -16,9 +16,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from comc_sumo import measure, site
+from comc_sumo import layout, measure, site
+from comc_sumo.cases import BASE, COMC, Case, is_controlled_label
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
+from comc_sumo.params import kmh_to_mps
 from comc_sumo.scenario import MEASURES, load_scenario
 
 PROG = "python -m comc_sumo.report"
@@ -46,14 +48,14 @@ PER_RUN_MEANS = (
 
 def run_folders(out: Path) -> list[Path]:
     """Every complete run folder under out (<scenario>/<case>/seed-<k>/summary.json)."""
-    return sorted(p.parent for p in out.glob("*/*/seed-*/summary.json"))
+    return layout.run_folders(out)
 
 
 def read_summaries(out: Path) -> pd.DataFrame:
     """One row per complete run; a corrupt summary is an error naming the file."""
     rows = []
     for folder in run_folders(out):
-        path = folder / "summary.json"
+        path = folder / layout.SUMMARY_FILE
         try:
             rows.append(json.loads(path.read_text(encoding="utf-8")))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -81,18 +83,28 @@ def study_table(runs: pd.DataFrame) -> pd.DataFrame:
         table["expected_cycles_per_run"] = g["expected_cycles"].mean()
     table.insert(0, "seeds", g.size())
     table = table.reset_index()
-    base = table[table["case"] == "base"].set_index("scenario")
+    base = table[~table["case"].map(is_controlled_label)].set_index("scenario")
     for m in ("all_delay_s", "mainline_delay_s", "ramp_delay_s"):
         ref = table["scenario"].map(base[m]) if len(base) else float("nan")
         table[f"{m}_change_pct"] = 100.0 * (table[m] - ref) / ref
     study = []
     for name, case in zip(table["scenario"], table["case"], strict=True):
         try:
-            ref = load_scenario(name).reference_results.get(case, {})
+            key = Case.parse(case).study_reference
+            ref = load_scenario(name).reference_results.get(key, {}) if key else {}
         except ComcError:
             ref = {}
         study.append({f"study_{m}": ref.get(m, float("nan")) for m in MEASURES})
     return pd.concat([table, pd.DataFrame(study)], axis=1)
+
+
+def flagged_runs(summaries: Sequence[dict]) -> list[str]:
+    """Runs of any case with collisions or teleports, as "scenario case seed k"."""
+    return [
+        f"{s['scenario']} {s['case']} seed {s['seed']}"
+        for s in summaries
+        if s.get("collisions") or s.get("teleports")
+    ]
 
 
 def markdown_table(table: pd.DataFrame) -> str:
@@ -142,9 +154,9 @@ def _cell(mean: float, sd: float, study: float) -> str:
 def mean_speed_cells(out: Path, scenario: str, case: str) -> pd.DataFrame:
     """Speed cells over all runs of a case: distance / time summed over the runs (Edie)."""
     frames = [
-        read_table(f / "speed_cells.csv")
-        for f in sorted((out / scenario / case).glob("seed-*"))
-        if (f / "summary.json").is_file()
+        read_table(f / layout.SPEED_CELLS_FILE)
+        for f in layout.case_folders(out, scenario, case)
+        if (f / layout.SUMMARY_FILE).is_file()
     ]
     cells = pd.concat(frames)
     cells["distance_m"] = cells["speed_kmh"].fillna(0.0) / 3.6 * cells["sampled_s"]
@@ -155,7 +167,7 @@ def mean_speed_cells(out: Path, scenario: str, case: str) -> pd.DataFrame:
     return agg
 
 
-def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
+def ramp_delay_breakdown(out: Path, scenario: str, case: str) -> pd.DataFrame:
     """Where a CoMC platoon vehicle's delay comes from, mean over members of all seeds (s).
 
     Each part is the time spent minus the ideal time over the same stretch at the design
@@ -164,17 +176,17 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
     (request to the member's own launch), run-up (launch to merging, from rest), after the
     merge (merge to the exit point).
     """
-    v_ramp, v_main = site.RAMP_KMH / 3.6, site.MAINLINE_KMH / 3.6
+    v_ramp, v_main = kmh_to_mps(site.RAMP_KMH), kmh_to_mps(site.MAINLINE_KMH)
     x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
     rows = []
-    for folder in sorted((out / scenario / "comc").glob("seed-*")):
-        summary = folder / "summary.json"
+    for folder in layout.case_folders(out, scenario, case):
+        summary = folder / layout.SUMMARY_FILE
         if not summary.is_file():
             continue
         if json.loads(summary.read_text(encoding="utf-8")).get("platoon_vehicles", 1) == 0:
             continue  # no cycle ran (mixed traffic): members.csv is empty
-        members = read_table(folder / "members.csv")
-        vehicles = read_table(folder / "vehicles.csv").set_index("id")
+        members = read_table(folder / layout.MEMBERS_FILE)
+        vehicles = read_table(folder / layout.VEHICLES_FILE).set_index("id")
         m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
         ideal_merge_x = m["x_merge_m"].clip(upper=site.MP_X)
         beyond = m["x_merge_m"] - ideal_merge_x
@@ -196,10 +208,11 @@ def ramp_delay_breakdown(out: Path, scenario: str) -> pd.DataFrame:
             }
         )
         rows.append(parts)
+    head = {"scenario": scenario, "case": case}
     if not rows:
-        return pd.DataFrame([{"scenario": scenario, "members": 0}])
+        return pd.DataFrame([{**head, "members": 0}])
     parts = pd.concat(rows)
-    return pd.DataFrame([{"scenario": scenario, "members": len(parts), **parts.mean().to_dict()}])
+    return pd.DataFrame([{**head, "members": len(parts), **parts.mean().to_dict()}])
 
 
 SWEEP_DELAYS = ("all_delay_s", "mainline_delay_s", "ramp_delay_s")
@@ -224,11 +237,12 @@ def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
     for col, default in (("scenario_family", runs["scenario"]), ("cav_penetration", 1.0)):
         runs[col] = runs[col].fillna(default) if col in runs else default
     key = ["scenario_family", "cav_penetration"]
-    base = runs[runs["case"] == "base"].groupby(key)[list(SWEEP_DELAYS)].mean()
-    comc = runs[runs["case"] == "comc"]
+    controlled = runs["case"].map(is_controlled_label)
+    base = runs[~controlled].groupby(key)[list(SWEEP_DELAYS)].mean()
+    comc = runs[controlled]
     if comc.empty or base.empty:
         return pd.DataFrame()
-    g = comc.groupby([*key, "rho_planned"])
+    g = comc.groupby([*key, "case", "rho_planned"])
     table = g[list(SWEEP_DELAYS)].mean().add_prefix("comc_")
     table.insert(0, "seeds", g.size())
     for m in SAFETY:
@@ -305,17 +319,21 @@ def write_report(out: Path) -> pd.DataFrame:
     (out / "summary.md").write_text(
         markdown_table(table) + "\n" + safety_markdown(table), encoding="utf-8"
     )
-    comc = sorted(set(runs.loc[runs["case"] == "comc", "scenario"]))
-    if comc:
-        breakdown = pd.concat([ramp_delay_breakdown(out, sc) for sc in comc])
+    controlled = runs["case"].map(is_controlled_label)
+    pairs = sorted(set(runs.loc[controlled, ["scenario", "case"]].itertuples(index=False)))
+    if pairs:
+        breakdown = pd.concat([ramp_delay_breakdown(out, sc, case) for sc, case in pairs])
         breakdown.to_csv(out / "ramp_delay_breakdown.csv", index=False)
     panels = {
         (sc, case): mean_speed_cells(out, sc, case)
         for sc, case in table[["scenario", "case"]].itertuples(index=False)
     }
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
-    if {"base", "comc"} <= set(table["case"]):
-        plot_delay_changes(table, out / "delay_changes.png")
+    labels = set(table["case"])
+    if BASE.label in labels:
+        for case in sorted(c for c in labels if is_controlled_label(c)):
+            name = "delay_changes.png" if case == COMC.label else f"delay_changes_{case}.png"
+            plot_delay_changes(table, out / name, case, BASE.label)
     write_sweep(out, runs)
     write_max_ramp_flow(out)
     return table
@@ -323,7 +341,7 @@ def write_report(out: Path) -> pd.DataFrame:
 
 def write_max_ramp_flow(out: Path) -> Path:
     """The study's Fig. 3 (the optimiser's sweep; no simulation) beside the run figures."""
-    from comc_sumo.plan_cli import max_ramp_flow_sweep
+    from comc_sumo.plan_tables import max_ramp_flow_sweep
     from comc_sumo.plots import plot_max_ramp_flow
 
     df = max_ramp_flow_sweep([0.2, 0.5, 0.8])
@@ -335,14 +353,14 @@ def time_space_figure(run_folder: Path, cycle_id: int, out: Path) -> Path:
     """The time-space diagram of cycle ``cycle_id`` of a CoMC run folder."""
     from comc_sumo.plots import plot_time_space
 
-    trace = read_table(run_folder / "trace.csv")
-    cycles = read_table(run_folder / "cycles.csv")
+    trace = read_table(run_folder / layout.TRACE_FILE)
+    cycles = read_table(run_folder / layout.CYCLES_FILE)
     if cycle_id not in set(trace["cycle"]):
         traced = sorted(set(trace["cycle"]))
-        raise UsageError(f"cycle {cycle_id} was not traced in {run_folder}; traced: {traced}")
+        raise ComcError(f"cycle {cycle_id} was not traced in {run_folder}; traced: {traced}")
     row = cycles[cycles["cycle"] == cycle_id].iloc[0]
-    summary = json.loads((run_folder / "summary.json").read_text(encoding="utf-8"))
-    d, wp = summary["d_m"], summary["wp_to_mp_m"]
+    summary = json.loads((run_folder / layout.SUMMARY_FILE).read_text(encoding="utf-8"))
+    d, wp = row["d_m"], summary["wp_to_mp_m"]  # the cycle's own plan
     marks = {
         f"SC (MP - d = {d:.0f} m)": site.MP_X - d,
         f"d* = {row['d_star_m']:.0f} m": site.MP_X - row["d_star_m"],
@@ -352,7 +370,7 @@ def time_space_figure(run_folder: Path, cycle_id: int, out: Path) -> Path:
     }
     title = (
         f"{summary['scenario']} CoMC, seed {summary['seed']}, cycle {cycle_id}: n = "
-        f"{int(row['n_released'])}, v_C = {summary['v_c_kmh']:.1f} km/h, gap at MP "
+        f"{int(row['n_released'])}, v_C = {row['v_c_kmh']:.1f} km/h, gap at MP "
         f"{row['gap_actual_s']:.2f} s (needed {row['gap_needed_s']:.2f} s)"
     )
     return plot_time_space(trace[trace["cycle"] == cycle_id], row, marks, title, out)

@@ -4,8 +4,12 @@ import json
 
 import pytest
 
-import comc_sumo.run as run_module
-from comc_sumo.run import RunSpec, main, read_summary, run_batch
+import comc_sumo.batch as batch_module
+import comc_sumo.single_run as run_module
+from comc_sumo.batch import read_summary, run_batch
+from comc_sumo.cases import BASE, COMC
+from comc_sumo.experiment import RunSpec
+from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario
 
 DURATION = 120.0
@@ -15,7 +19,7 @@ VOLATILE = {"wall_s"}
 def specs():
     """Two base runs and a CoMC run long enough for its first cycles (1A requests near 100 s)."""
     s = load_scenario("1A")
-    return [RunSpec(s, "base", seed, DURATION) for seed in (1, 2)] + [RunSpec(s, "comc", 1, 240.0)]
+    return [RunSpec(s, BASE, seed, DURATION) for seed in (1, 2)] + [RunSpec(s, COMC, 1, 240.0)]
 
 
 def stable(summaries):
@@ -129,7 +133,7 @@ def test_report_names_a_corrupt_results_file(uninterrupted, tmp_path, capsys):
 
 def test_dask_path_gives_the_same_summary(uninterrupted, tmp_path):
     distributed = pytest.importorskip("distributed")
-    from comc_sumo.run import DaskExecutor
+    from comc_sumo.batch import DaskExecutor
 
     _, clean = uninterrupted
     with distributed.LocalCluster(
@@ -146,7 +150,7 @@ def test_dask_path_gives_the_same_summary(uninterrupted, tmp_path):
 
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
-    monkeypatch.setattr(run_module.DaskExecutor, "connect_timeout_s", 1.0)
+    monkeypatch.setattr(batch_module.DaskExecutor, "connect_timeout_s", 1.0)
     argv = ["--scenario", "1A", "--case", "base", "--seeds", "1", "--duration", "60"]
     assert main([*argv, "--out", str(tmp_path), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -156,7 +160,7 @@ def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys, monkeypatch
 def test_results_of_another_package_version_are_not_mixed(uninterrupted, tmp_path):
     import shutil
 
-    from comc_sumo.cli import UsageError
+    from comc_sumo.batch import ResultsError
 
     out, _ = uninterrupted
     copy = tmp_path / "old"
@@ -165,7 +169,7 @@ def test_results_of_another_package_version_are_not_mixed(uninterrupted, tmp_pat
     data = json.loads(path.read_text())
     data["package_version"] = "0.0.1"
     path.write_text(json.dumps(data))
-    with pytest.raises(UsageError, match=r"0\.0\.1"):
+    with pytest.raises(ResultsError, match=r"0\.0\.1"):
         run_batch(specs(), copy, workers=1, log=lambda _: None)
     redone = run_batch(specs()[:1], copy, workers=1, force=True, log=lambda _: None)
     assert redone.summaries[0]["package_version"] != "0.0.1"

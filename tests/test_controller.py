@@ -6,11 +6,14 @@ import pandas as pd
 import pytest
 
 from comc_sumo import site
+from comc_sumo.cases import COMC, Case, CaseError
 from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.controller.state import Outcome, Phase
-from comc_sumo.run import RunSpec, main, prepare_run_files, run_one
+from comc_sumo.experiment import RunSpec
+from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario
 from comc_sumo.session import LibsumoSimulator, SumoSession
+from comc_sumo.single_run import prepare_run_files, run_one
 
 
 class RecordingSimulator:
@@ -92,7 +95,7 @@ def drive(tmp_path, until_s, *, scenario="1C", hook=None):
 
     ``scenario``: a name or a Scenario (e.g. a mixed-traffic variant)."""
     s = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    spec = RunSpec(scenario=s, case="comc", seed=1, duration_s=until_s)
+    spec = RunSpec(scenario=s, case=COMC, seed=1, duration_s=until_s)
     cfg, _ = prepare_run_files(spec, tmp_path)
     with SumoSession(cfg, console_log=tmp_path / "sumo.log") as session:
         sim = RecordingSimulator(LibsumoSimulator(session))
@@ -215,7 +218,7 @@ def test_an_aborted_cycle_leaves_nothing_behind(tmp_path):
 
 
 def test_run_writes_cycle_log_and_summary_keys(tmp_path):
-    spec = RunSpec(load_scenario("1A"), "comc", seed=2, duration_s=400.0)
+    spec = RunSpec(load_scenario("1A"), COMC, seed=2, duration_s=400.0)
     summary = run_one(spec, tmp_path)
     for key in (
         "cycles_completed",
@@ -273,7 +276,7 @@ def test_trace_has_the_roles_of_a_time_space_diagram(one_cycle):
 
 
 def test_comc_run_is_deterministic(tmp_path):
-    spec = RunSpec(load_scenario("1C"), "comc", seed=5, duration_s=330.0)
+    spec = RunSpec(load_scenario("1C"), COMC, seed=5, duration_s=330.0)
     a = run_one(spec, tmp_path / "a")
     b = run_one(spec, tmp_path / "b")
     for name in ("vehicles.csv", "cycles.csv", "members.csv", "speed_cells.csv", "trace.csv"):
@@ -303,8 +306,8 @@ def test_adaptive_plan_follows_a_ramp_surge(tmp_path):
             },
         }
     )
-    adaptive = RunSpec(surge, "comc", 3, 1200.0, plan_mode="adaptive")
-    fixed = RunSpec(surge, "comc", 3, 1200.0)
+    adaptive = RunSpec(surge, Case.named("comc", "adaptive"), 3, 1200.0)
+    fixed = RunSpec(surge, COMC, 3, 1200.0)
     a, f = run_one(adaptive, tmp_path), run_one(fixed, tmp_path)
     assert adaptive.folder(tmp_path).parent.name == "comc-adaptive" and a["case"] == "comc-adaptive"
     assert f["plan_changes"] == 0 and f["plan_mode"] == "fixed"
@@ -322,10 +325,8 @@ def test_adaptive_plan_follows_a_ramp_surge(tmp_path):
 
 
 def test_unknown_plan_mode_is_refused():
-    from comc_sumo.cli import UsageError
-
-    with pytest.raises(UsageError, match="plan mode"):
-        RunSpec(load_scenario("1A"), "comc", 1, 60.0, plan_mode="psychic")
+    with pytest.raises(CaseError, match="plan mode"):
+        Case.named("comc", "psychic")
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from comc_sumo.run import main, package_version
+from comc_sumo.experiment import package_version
+from comc_sumo.run import main
 
 
 def scenario_file(tmp_path, body):

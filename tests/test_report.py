@@ -63,3 +63,39 @@ def test_runs_made_before_mixed_traffic_count_as_full_penetration():
     t = sweep_table(old)
     assert list(t["scenario_family"]) == ["1A"] and list(t["cav_penetration"]) == [1.0]
     assert t["all_delay_s_change_pct"].iloc[0] == pytest.approx(50.0)
+
+
+def _run(case, seed, delay, collisions=0, teleports=0):
+    row = {m: delay for m in ("mainline_tt_s", "ramp_tt_s", "all_tt_s")}
+    row |= {m: delay for m in ("mainline_delay_s", "ramp_delay_s", "all_delay_s")}
+    return row | {
+        "scenario": "2C",
+        "case": case,
+        "seed": seed,
+        "collisions": collisions,
+        "teleports": teleports,
+        "unfinished": 0,
+        "not_inserted": 0,
+    }
+
+
+def test_adaptive_runs_are_flagged_and_tabled_like_fixed_ones():
+    from comc_sumo.report import flagged_runs, study_table
+
+    runs = [_run("base", 1, 10.0), _run("comc", 1, 8.0), _run("comc-adaptive", 1, 5.0, 2, 1)]
+    assert flagged_runs(runs) == ["2C comc-adaptive seed 1"]
+    table = study_table(pd.DataFrame(runs)).set_index("case")
+    assert table.loc["comc-adaptive", "all_delay_s_change_pct"] == pytest.approx(-50.0)
+    assert table.loc["comc", "all_delay_s_change_pct"] == pytest.approx(-20.0)
+    assert table.loc["comc-adaptive", "collisions"] == 2
+    # the study's published figures belong to the fixed plan only
+    assert table.loc["comc", "study_all_delay_s"] == pytest.approx(10.72)
+    assert pd.isna(table.loc["comc-adaptive", "study_all_delay_s"])
+
+
+def test_case_labels_round_trip():
+    from comc_sumo.cases import BASE, COMC, Case
+
+    for case in (BASE, COMC, Case.named("comc", "adaptive")):
+        assert Case.parse(case.label) == case
+    assert Case.parse("comc-adaptive").is_controlled and not BASE.is_controlled

@@ -7,9 +7,12 @@ import pandas as pd
 import pytest
 
 from comc_sumo import site
+from comc_sumo.cases import BASE, COMC
+from comc_sumo.experiment import RunSpec, sweep_variants
 from comc_sumo.measure import IDEAL_TT_S
-from comc_sumo.run import RunSpec, main, run_one, sweep_variants
+from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario, parse_scenario
+from comc_sumo.single_run import run_one
 
 SHORT_S = 300.0
 
@@ -17,7 +20,7 @@ SHORT_S = 300.0
 @pytest.fixture(scope="module")
 def base_1a(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
-    spec = RunSpec(scenario=load_scenario("1A"), case="base", seed=1, duration_s=SHORT_S)
+    spec = RunSpec(scenario=load_scenario("1A"), case=BASE, seed=1, duration_s=SHORT_S)
     summary = run_one(spec, out)
     folder = spec.folder(out)
     return summary, folder, pd.read_csv(folder / "vehicles.csv")
@@ -98,7 +101,7 @@ def test_speed_cells_cover_the_stated_range(base_1a):
 
 def test_same_seed_identical_per_vehicle_table(base_1a, tmp_path):
     _, folder, _ = base_1a
-    spec = RunSpec(scenario=load_scenario("1A"), case="base", seed=1, duration_s=SHORT_S)
+    spec = RunSpec(scenario=load_scenario("1A"), case=BASE, seed=1, duration_s=SHORT_S)
     run_one(spec, tmp_path)
     assert (spec.folder(tmp_path) / "vehicles.csv").read_bytes() == (
         folder / "vehicles.csv"
@@ -110,7 +113,7 @@ def test_same_seed_identical_per_vehicle_table(base_1a, tmp_path):
 
 def test_light_traffic_has_almost_no_mainline_delay(tmp_path):
     light = parse_scenario({"name": "light", "demand": {"q_m_vph_per_lane": 500, "q_r_vph": 100}})
-    summary = run_one(RunSpec(scenario=light, case="base", seed=2, duration_s=600.0), tmp_path)
+    summary = run_one(RunSpec(scenario=light, case=BASE, seed=2, duration_s=600.0), tmp_path)
     assert summary["n_mainline"] > 100
     assert 0 <= summary["mainline_delay_s"] < 1.0
 
@@ -162,8 +165,8 @@ def test_realised_rho_counts_changes_on_the_control_segment_while_cycles_run():
 
 
 def test_sweep_shares_the_base_case_across_rho():
-    pairs = sweep_variants([load_scenario("1A")], ["base", "comc"], [1.0, 0.5], [0.5, 0.8])
-    names = [(s.name, c) for s, c in pairs]
+    pairs = sweep_variants([load_scenario("1A")], [BASE, COMC], [1.0, 0.5], [0.5, 0.8])
+    names = [(s.name, c.label) for s, c in pairs]
     assert names == [
         ("1A", "base"),
         ("1A", "comc"),

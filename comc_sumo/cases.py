@@ -1,0 +1,105 @@
+"""What a run compares: the uncontrolled base case, or CoMC with a plan mode and a strategy.
+
+A :class:`Case` is data with a ``label``, the name results use for it (``base``, ``comc``,
+``comc-adaptive``, ``comc-<strategy>[-adaptive]``); code asks ``is_controlled`` instead of
+comparing labels, and :func:`Case.parse` reads a label back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from comc_sumo.controller.planner import PLAN_MODES
+from comc_sumo.controller.strategy import DEFAULT_STRATEGY, STRATEGIES
+from comc_sumo.errors import ComcError
+
+
+class CaseKind(Enum):
+    BASE = "base"
+    COMC = "comc"
+
+
+KINDS = tuple(k.value for k in CaseKind)
+
+
+class CaseError(ComcError):
+    """An unknown case, plan mode or strategy; the message lists the known ones."""
+
+
+@dataclass(frozen=True)
+class Case:
+    kind: CaseKind
+    plan_mode: str = "fixed"  # CoMC only
+    strategy: str = DEFAULT_STRATEGY  # CoMC only
+
+    def __post_init__(self) -> None:
+        if self.plan_mode not in PLAN_MODES:
+            raise CaseError(
+                f"unknown plan mode {self.plan_mode!r}: give one of {', '.join(PLAN_MODES)}"
+            )
+        if self.strategy not in STRATEGIES:
+            raise CaseError(
+                f"unknown strategy {self.strategy!r}: give one of {', '.join(STRATEGIES)}"
+            )
+        if self.kind is CaseKind.BASE and (
+            self.plan_mode != "fixed" or self.strategy != DEFAULT_STRATEGY
+        ):
+            raise CaseError("the base case has no plan mode or strategy: it runs no controller")
+
+    @classmethod
+    def named(cls, kind: str, plan_mode: str = "fixed", strategy: str = DEFAULT_STRATEGY) -> Case:
+        """The case a user asks for by kind (``base`` or ``comc``); the base case ignores
+        plan mode and strategy."""
+        try:
+            k = CaseKind(kind)
+        except ValueError:
+            raise CaseError(f"unknown case {kind!r}: give one of {', '.join(KINDS)}") from None
+        return cls(k) if k is CaseKind.BASE else cls(k, plan_mode, strategy)
+
+    @classmethod
+    def parse(cls, label: str) -> Case:
+        """The case a results label names (the inverse of :attr:`label`)."""
+        kind, *rest = label.split("-")
+        mode = "fixed"
+        if rest and rest[-1] in PLAN_MODES:
+            mode = rest.pop()
+        strategy = "-".join(rest) or DEFAULT_STRATEGY
+        case = cls.named(kind, mode, strategy)
+        if case.label != label:
+            raise CaseError(f"case label {label!r} is not one this version writes")
+        return case
+
+    @property
+    def is_controlled(self) -> bool:
+        return self.kind is CaseKind.COMC
+
+    @property
+    def label(self) -> str:
+        if not self.is_controlled:
+            return self.kind.value
+        parts = [self.kind.value]
+        if self.strategy != DEFAULT_STRATEGY:
+            parts.append(self.strategy)
+        if self.plan_mode != "fixed":
+            parts.append(self.plan_mode)
+        return "-".join(parts)
+
+    @property
+    def study_reference(self) -> str | None:
+        """Which of the study's published result sets this case is compared with."""
+        if not self.is_controlled:
+            return "base"
+        return "comc" if (self.plan_mode, self.strategy) == ("fixed", DEFAULT_STRATEGY) else None
+
+
+BASE = Case(CaseKind.BASE)
+COMC = Case(CaseKind.COMC)
+
+
+def is_controlled_label(label: str) -> bool:
+    """Whether a results label names a controlled case (unknown labels are not)."""
+    try:
+        return Case.parse(label).is_controlled
+    except ComcError:
+        return False

@@ -1,0 +1,221 @@
+"""One simulation run: scenario x case x seed -> a results folder.
+
+A run is a pure function of its :class:`~comc_sumo.experiment.RunSpec` and the package
+version: its folder records all of them in ``summary.json`` beside the per-vehicle table, the
+speed cells and the collisions. The folder is built under a temporary name and renamed into
+place only when complete, so an interrupted run never leaves a folder that looks finished.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+from comc_sumo import layout, measure, site
+from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.demand import Arrival, make_arrivals, write_routes
+from comc_sumo.errors import ComcError
+from comc_sumo.experiment import RunSpec, package_version
+from comc_sumo.params import S_PER_H
+from comc_sumo.plan import NoPlan, Plan
+from comc_sumo.scenario import Scenario
+from comc_sumo.session import LibsumoSimulator, SumoConfig, SumoSession, sumo_version
+
+DRAIN_CHUNK_S = 60.0
+
+
+def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]:
+    """Routes, detectors and the ``run.sumocfg`` of a run (``sumo-gui -c`` opens it).
+
+    Returns the configuration file and the demand written into the routes.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    if not site.NET_FILE.is_file():
+        raise ComcError(
+            f"network {site.NET_FILE} is missing: rebuild it with python -m comc_sumo.site"
+        )
+    s = spec.scenario
+    arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration)
+    routes = write_routes(arrivals, s.vehicle, folder / layout.ROUTES_FILE, human=s.human)
+    detectors = folder / layout.DETECTORS_FILE
+    detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")
+    config = SumoConfig(
+        net_file=site.NET_FILE,
+        route_file=routes,
+        additional_files=(detectors,),
+        end_s=spec.duration_s + spec.drain_s,
+        step_length_s=spec.step_length_s,
+        seed=spec.seed,
+        tripinfo_file=folder / layout.TRIPINFO_FILE,
+        statistics_file=folder / layout.STATISTICS_FILE,
+        collision_file=folder / layout.COLLISION_XML_FILE,
+    )
+    return config.write(folder / layout.CONFIG_FILE), arrivals
+
+
+def comc_plan(scenario: Scenario) -> Plan:
+    """The scenario's plan, or a one-line error saying what to do when none exists."""
+    result = scenario.plan()
+    if isinstance(result, NoPlan):
+        raise ComcError(
+            f"scenario {scenario.name} has no feasible CoMC plan ({result.reason}); lower the "
+            f"ramp volume to at most {result.max_ramp_flow_vph} veh/h or run --case base"
+        )
+    return result
+
+
+@dataclass
+class SimResult:
+    wall_s: float
+    end_s: float
+    controller: CoMCController | None = None
+
+
+def simulate(spec: RunSpec, config_file: Path) -> SimResult:
+    """Run SUMO over the demand and the drain (with the controller for ``comc``)."""
+    end = spec.duration_s + spec.drain_s
+    t0 = time.perf_counter()
+    with SumoSession(config_file, console_log=config_file.parent / layout.SUMO_LOG_FILE) as session:
+        if not spec.case.is_controlled:
+            # no Python in the loop: SUMO runs each stretch in one call
+            session.run_until(spec.duration_s)
+            while session.vehicles_expected() > 0 and session.time_s < end - 1e-9:
+                session.run_until(min(session.time_s + DRAIN_CHUNK_S, end))
+            return SimResult(time.perf_counter() - t0, session.time_s)
+        controller = CoMCController(
+            LibsumoSimulator(session),
+            comc_plan(spec.scenario),
+            spec.scenario.params,
+            ControllerConfig(
+                demand_end_s=spec.duration_s,
+                plan_mode=spec.case.plan_mode,
+                strategy=spec.case.strategy,
+                stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
+            ),
+        )
+        while session.time_s < spec.duration_s - 1e-9 or (
+            session.vehicles_expected() > 0 and session.time_s < end - 1e-9
+        ):
+            session.step()
+            controller.step()
+        controller.close()
+        return SimResult(time.perf_counter() - t0, session.time_s, controller)
+
+
+def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) -> dict:
+    """Simulate and measure one run into ``spec.folder(out_root)``; returns its summary."""
+    final = spec.folder(out_root)
+    tmp = layout.tmp_folder(final, os.getpid())
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    try:
+        config_file, arrivals = prepare_run_files(spec, tmp)
+        result = simulate(spec, config_file)
+        summary = measure_run(spec, tmp, arrivals, result)
+        if not keep_sumo_output:
+            for name in RAW_OUTPUTS:
+                (tmp / name).unlink(missing_ok=True)
+        text = json.dumps(summary, indent=1) + "\n"
+        (tmp / layout.SUMMARY_FILE).write_text(text, encoding="utf-8")
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        shutil.rmtree(layout.failed_folder(final), ignore_errors=True)  # a failure redone
+        return summary
+    except Exception:
+        # keep what the failed run wrote (SUMO's log above all) and say why it failed
+        failed = layout.failed_folder(final)
+        shutil.rmtree(failed, ignore_errors=True)
+        if tmp.exists():
+            (tmp / layout.ERROR_FILE).write_text(traceback.format_exc(), encoding="utf-8")
+            os.replace(tmp, failed)
+        raise
+    except BaseException:  # interrupted: leave nothing that looks like a result
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+# SUMO's own outputs, read into the tables above and then discarded (--keep-sumo-output)
+RAW_OUTPUTS = (
+    measure.CROSSINGS_FILE,
+    measure.EDGEDATA_FILE,
+    measure.HALTS_FILE,
+    measure.CONTROL_FILE,
+    measure.LANE_CHANGE_FILE,
+    layout.TRIPINFO_FILE,
+    layout.COLLISION_XML_FILE,
+)
+
+
+def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: SimResult) -> dict:
+    """Write the run's tables from SUMO's outputs; returns its summary."""
+    vehicles = measure.per_vehicle_table(
+        arrivals,
+        measure.read_crossings(folder / measure.CROSSINGS_FILE),
+        measure.read_tripinfo(folder / layout.TRIPINFO_FILE),
+    )
+    cells = measure.read_speed_cells(folder / measure.EDGEDATA_FILE, spec.duration_s)
+    collisions = measure.read_collisions(folder / layout.COLLISION_XML_FILE)
+    vehicles.to_csv(folder / layout.VEHICLES_FILE, index=False)
+    cells.to_csv(folder / layout.SPEED_CELLS_FILE, index=False)
+    collisions.to_csv(folder / layout.COLLISIONS_FILE, index=False)
+    s = spec.scenario
+    summary = {
+        "scenario": s.name,
+        "scenario_family": s.family,
+        "cav_penetration": s.cav_penetration,
+        "case": spec.case.label,
+        "seed": spec.seed,
+        "duration_s": spec.duration_s,
+        "step_length_s": spec.step_length_s,
+        "drain_s": spec.drain_s,
+        "end_s": result.end_s,
+        **measure.travel_time_summary(vehicles),
+        "collisions": len(collisions),
+        "accel_lane_halts": measure.read_accel_lane_halts(folder / measure.HALTS_FILE),
+        **measure.read_statistics(folder / layout.STATISTICS_FILE),
+        **_controller_outputs(result.controller, spec, folder),
+        "wall_s": round(result.wall_s, 3),
+        "sumo_version": sumo_version(),
+        "package_version": package_version(),
+        "vehicle": dataclasses.asdict(s.vehicle),
+        "human_vehicle": dataclasses.asdict(s.human),
+        "scenario_file": str(s.source) if s.source else None,
+        "scenario_toml": s.source.read_text(encoding="utf-8") if s.source else None,
+    }
+    # every vehicle accounted for, by our table and by SUMO's own counts alike
+    summary["conservation_ok"] = bool(
+        summary["sumo_loaded"] == summary["loaded"]
+        and summary["sumo_inserted"] == summary["loaded"] - summary["not_inserted"]
+        and summary["sumo_running"] == summary["unfinished"]
+    )
+    return summary
+
+
+def _controller_outputs(controller: CoMCController | None, spec: RunSpec, folder: Path) -> dict:
+    """Write the cycle log, member and trace tables; the summary's controller keys."""
+    if controller is None:
+        return {}
+    controller.cycle_table().to_csv(folder / layout.CYCLES_FILE, index=False)
+    controller.member_table().to_csv(folder / layout.MEMBERS_FILE, index=False)
+    controller.trace_table().to_csv(folder / layout.TRACE_FILE, index=False)
+    controller.plan_table().to_csv(folder / layout.PLANS_FILE, index=False)
+    changes = measure.read_outer_lane_changes(folder / measure.LANE_CHANGE_FILE)
+    rho = measure.realised_rho(
+        changes,
+        controller.cycle_table(),
+        spec.scenario.q_m_vph_per_lane,
+        spec.scenario.params.capacity_inner_vph,
+    )
+    return {
+        **controller.summary(),
+        "rho_planned": spec.scenario.params.rho,
+        "rho_realised": rho,
+        "expected_cycles": spec.scenario.q_r_vph * spec.duration_s / S_PER_H / controller.plan.n,
+    }
