@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from comc_sumo.calibrate import platoon_headways
-from comc_sumo.params import ModelParams
+from comc_sumo.params import KMH_PER_MPS, ModelParams
 from comc_sumo.vehicles import VehicleType
 
 
@@ -26,7 +26,7 @@ def main() -> None:
         for cc2 in (0.0, 4.0):
             for v_kmh in (75.0, 85.0, 100.0):
                 h = platoon_headways(VehicleType(cc2_m=cc2), v_kmh, Path(tmp) / f"{cc2}-{v_kmh}")
-                ref = p.headway_s(v_kmh / 3.6)
+                ref = p.headway_s(v_kmh / KMH_PER_MPS)
                 print(
                     f"| {cc2:g} | {v_kmh:g} | {ref:.3f} | {h.mean():.3f} | {h.min():.3f} | "
                     f"{h.max():.3f} | {100 * (h.mean() / ref - 1):+.1f} % |"

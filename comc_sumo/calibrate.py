@@ -15,6 +15,7 @@ import numpy as np
 
 from comc_sumo import site
 from comc_sumo.demand import MAINLINE, Arrival, write_routes
+from comc_sumo.params import KMH_PER_MPS
 from comc_sumo.session import SumoConfig, SumoSession
 from comc_sumo.vehicles import VehicleType
 
@@ -57,7 +58,7 @@ def platoon_headways(
             for v in sim.lib.simulation.getDepartedIDList():
                 veh.setLaneChangeMode(v, 0)
                 if v == ids[0]:
-                    veh.setMaxSpeed(v, speed_kmh / 3.6)
+                    veh.setMaxSpeed(v, speed_kmh / KMH_PER_MPS)
                     leader_in = True
             if not leader_in:
                 continue

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from comc_sumo.errors import ParameterError
+from comc_sumo.params import S_PER_H
 from comc_sumo.site import MAINLINE_ROUTE, RAMP_ROUTE
 from comc_sumo.vehicles import (
     CAV_TYPE_ID,
@@ -51,8 +52,8 @@ class Arrival:
 
 def poisson_arrivals(rate_vph: float, duration_s: float, rng: np.random.Generator) -> np.ndarray:
     """Arrival times (s) in [0, duration) of a Poisson stream of ``rate_vph`` veh/h."""
-    mean_headway_s = 3600.0 / rate_vph
-    expected = rate_vph * duration_s / 3600.0
+    mean_headway_s = S_PER_H / rate_vph
+    expected = rate_vph * duration_s / S_PER_H
     times = np.cumsum(rng.exponential(mean_headway_s, size=int(expected + 6 * expected**0.5 + 10)))
     while times[-1] < duration_s:  # astronomically rare; extend rather than truncate
         more = np.cumsum(rng.exponential(mean_headway_s, size=len(times))) + times[-1]

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from comc_sumo.demand import MAINLINE, RAMP, Arrival
+from comc_sumo.params import KMH_PER_MPS, S_PER_H
 from comc_sumo.site import (
     END_X,
     EXIT_X,
@@ -41,8 +42,9 @@ from comc_sumo.site import (
 )
 
 IDEAL_TT_S = {
-    MAINLINE: (EXIT_X - MAIN_ENTRY_X) / (MAINLINE_KMH / 3.6),
-    RAMP: (RAMP_M - RAMP_ENTRY_POS_M) / (RAMP_KMH / 3.6) + (EXIT_X - MP_X) / (MAINLINE_KMH / 3.6),
+    MAINLINE: (EXIT_X - MAIN_ENTRY_X) / (MAINLINE_KMH / KMH_PER_MPS),
+    RAMP: (RAMP_M - RAMP_ENTRY_POS_M) / (RAMP_KMH / KMH_PER_MPS)
+    + (EXIT_X - MP_X) / (MAINLINE_KMH / KMH_PER_MPS),
 }
 CELL_PERIOD_S = 300.0
 CELL_FROM_X = 500.0
@@ -243,7 +245,7 @@ def read_speed_cells(path: Path, duration_s: float) -> pd.DataFrame:
     cells["x_to_m"] = np.minimum(cells["x_from_m"] + SECTION_M, END_X)
     with np.errstate(invalid="ignore", divide="ignore"):
         cells["speed_kmh"] = np.where(
-            cells["sampled_s"] > 0, cells["distance_m"] / cells["sampled_s"] * 3.6, np.nan
+            cells["sampled_s"] > 0, cells["distance_m"] / cells["sampled_s"] * KMH_PER_MPS, np.nan
         )
     return cells[["time_from_s", "time_to_s", "x_from_m", "x_to_m", "speed_kmh", "sampled_s"]]
 
@@ -341,5 +343,5 @@ def realised_rho(
             & (changes["x_from_m"] >= sc_floor)
         ]
         total += inside["n"].sum()
-        hours += math.floor((t1 - t0) / LC_PERIOD_S) * LC_PERIOD_S / 3600.0
+        hours += math.floor((t1 - t0) / LC_PERIOD_S) * LC_PERIOD_S / S_PER_H
     return total / hours / spare if hours > 0 else math.nan

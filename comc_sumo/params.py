@@ -17,6 +17,12 @@ from comc_sumo.errors import ParameterError
 KMH_PER_MPS = 3.6
 S_PER_H = 3600.0
 
+# The CAV's dimensions and W99 headway (spec Table 2): the optimiser's h(v) and the simulated
+# vehicle (vehicles.VehicleType) both read them from here.
+CAV_LENGTH_M = 4.37  # L
+CAV_MIN_GAP_M = 1.5  # W99 CC0 (SUMO's minGap)
+CAV_CC1_S = 0.9  # W99 CC1
+
 
 def kmh_to_mps(v_kmh: float) -> float:
     """Convert a speed from km/h to m/s."""
@@ -50,9 +56,9 @@ class ModelParams:
     a_max_mps2: float = 2.75  # maximum platoon acceleration (10)
     n_max: int = 20  # maximum platoon size (14)
     rho: float = 0.5  # share of spare inner-lane capacity taken by left changes (16)
-    cc0_m: float = 1.5  # W99 standstill distance CC0
-    cc1_s: float = 0.9  # W99 headway time CC1
-    length_m: float = 4.37  # vehicle length L
+    cc0_m: float = CAV_MIN_GAP_M  # W99 standstill distance CC0
+    cc1_s: float = CAV_CC1_S  # W99 headway time CC1
+    length_m: float = CAV_LENGTH_M  # vehicle length L
     capacity_inner_vph: float = 3079.0  # C in (16), calibrated
     w_m: float = 0.5  # weight of mainline delay in (1)
     w_r: float = 0.5  # weight of ramp delay in (1)

@@ -19,7 +19,14 @@ from typing import Any
 import numpy as np
 
 from comc_sumo.errors import ParameterError
-from comc_sumo.params import DEFAULT_PARAMS, S_PER_H, ModelParams, is_number, mps_to_kmh
+from comc_sumo.params import (
+    DEFAULT_PARAMS,
+    KMH_PER_MPS,
+    S_PER_H,
+    ModelParams,
+    is_number,
+    mps_to_kmh,
+)
 
 
 @dataclass(frozen=True)
@@ -52,7 +59,7 @@ class Plan:
 
     @property
     def v_c_mps(self) -> float:
-        return self.v_c_kmh / 3.6
+        return self.v_c_kmh / KMH_PER_MPS
 
     def to_dict(self) -> dict[str, Any]:
         return {"feasible": True, **{k: v for k, v in asdict(self).items() if k != "feasible"}}
@@ -101,7 +108,7 @@ def _v_c_grid_mps(params: ModelParams) -> np.ndarray:
     step = params.v_c_step_kmh
     k0 = math.ceil(params.v_crit_kmh / step - 1e-9)
     k1 = math.ceil(params.v_o_kmh / step - 1e-9)  # exclusive: v_C < v_O (9)
-    return np.arange(k0, k1, dtype=float) * step / 3.6
+    return np.arange(k0, k1, dtype=float) * step / KMH_PER_MPS
 
 
 def q_o_vph(q_m_vph_per_lane: float, params: ModelParams = DEFAULT_PARAMS) -> float:
@@ -263,9 +270,9 @@ def plan_cost(
     _validate_demand(q_m_vph_per_lane, q_r_vph)
     g = _grid(q_m_vph_per_lane, params)
     lam = q_r_vph / S_PER_H
-    i = int(np.argmin(np.abs(g.v_c[:, 0] - v_c_kmh / 3.6)))
+    i = int(np.argmin(np.abs(g.v_c[:, 0] - v_c_kmh / KMH_PER_MPS)))
     j = int(n) - 1
-    if not (abs(g.v_c[i, 0] * 3.6 - v_c_kmh) < 1e-6 and 0 <= j < params.n_max):
+    if not (abs(g.v_c[i, 0] * KMH_PER_MPS - v_c_kmh) < 1e-6 and 0 <= j < params.n_max):
         raise ParameterError(f"(v_C, n) = ({v_c_kmh} km/h, {n}) is not on the optimiser's grid")
     _, sum_main, sum_ramp, _, total = _objective(g, lam, params)
     return {

@@ -20,7 +20,7 @@ from comc_sumo import layout, measure, site
 from comc_sumo.cases import BASE, COMC, Case, is_controlled_label
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
-from comc_sumo.params import kmh_to_mps
+from comc_sumo.params import KMH_PER_MPS, kmh_to_mps
 from comc_sumo.scenario import MEASURES, load_scenario
 
 PROG = "python -m comc_sumo.report"
@@ -159,11 +159,13 @@ def mean_speed_cells(out: Path, scenario: str, case: str) -> pd.DataFrame:
         if (f / layout.SUMMARY_FILE).is_file()
     ]
     cells = pd.concat(frames)
-    cells["distance_m"] = cells["speed_kmh"].fillna(0.0) / 3.6 * cells["sampled_s"]
+    cells["distance_m"] = cells["speed_kmh"].fillna(0.0) / KMH_PER_MPS * cells["sampled_s"]
     agg = cells.groupby(["time_from_s", "x_from_m"], as_index=False)[
         ["distance_m", "sampled_s"]
     ].sum()
-    agg["speed_kmh"] = 3.6 * agg["distance_m"] / agg["sampled_s"].where(agg["sampled_s"] > 0)
+    agg["speed_kmh"] = (
+        KMH_PER_MPS * agg["distance_m"] / agg["sampled_s"].where(agg["sampled_s"] > 0)
+    )
     return agg
 
 

@@ -212,16 +212,11 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     ):
         raise fail("seeds", seeds, "must be a non-empty list of distinct integers >= 0")
 
-    overrides = _table(data, "params", where)
-    try:
-        params = ModelParams().replace(**overrides)
-    except ComcError as exc:
-        raise ScenarioError(f"{where}: params.{exc}") from None
-
     try:
         vehicle = VehicleType().replace(**_table(data, "vehicle", where))
     except ComcError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
+    params = _params(_table(data, "params", where), vehicle, where)
 
     try:
         human = HUMAN_DEFAULT.replace(**_table(data, "human", where))
@@ -270,6 +265,39 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         reference_results=ref_results,
         source=source,
     )
+
+
+# [params] that the site fixes (network, speed limits): changing one would leave the plan
+# and the simulation disagreeing, so it is refused
+_SITE_FIXED = {
+    "d_prime_m": "d' is the site's MP-to-EM distance",
+    "v_o_kmh": "v_O is the mainline speed limit of the network",
+    "v_r_kmh": "v_r is the ramp speed limit of the network",
+}
+# [params] that are the vehicle's: set in [vehicle], from where they reach the plan too
+_FROM_VEHICLE = {"cc0_m": "min_gap_m", "cc1_s": "cc1_s", "length_m": "length_m"}
+
+
+def _params(overrides: Mapping[str, Any], vehicle: VehicleType, where: str) -> ModelParams:
+    """The model parameters: Table 2 defaults, the file's overrides, the vehicle's CC0/CC1/L."""
+    default = ModelParams()
+    for key, why in _SITE_FIXED.items():
+        if key in overrides and overrides[key] != getattr(default, key):
+            raise ScenarioError(
+                f"{where}: params.{key} = {overrides[key]!r} cannot be changed: {why} "
+                f"({getattr(default, key)}); remove it from [params]"
+            )
+    for key, vkey in _FROM_VEHICLE.items():
+        if key in overrides:
+            raise ScenarioError(
+                f"{where}: params.{key} is the vehicle's: set vehicle.{vkey} instead, so the "
+                "plan and the simulated vehicle keep one value"
+            )
+    from_vehicle = {k: getattr(vehicle, v) for k, v in _FROM_VEHICLE.items()}
+    try:
+        return default.replace(**overrides, **from_vehicle)
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: params.{exc}") from None
 
 
 def _profile(rows: object, where: str, fail) -> tuple[tuple[float, float, float], ...] | None:

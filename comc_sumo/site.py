@@ -28,16 +28,18 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS
 from comc_sumo.paths import NETWORK_DIR
 
 UPSTREAM_M = 2000.0
 MERGE_AREA_M = 240.0
 DOWNSTREAM_M = 500.0
 RAMP_M = 700.0
-D_PRIME_M = 457.2  # MP to EM (spec Table 2)
+# The model's quantities that the site embodies, read from the one place they are defined:
+D_PRIME_M = DEFAULT_PARAMS.d_prime_m  # MP to EM (spec Table 2)
+MAINLINE_KMH = DEFAULT_PARAMS.v_o_kmh  # speed limit = the plan's original speed v_O
+RAMP_KMH = DEFAULT_PARAMS.v_r_kmh  # ramp speed limit = the ramp arrival speed v_r
 SECTION_M = 100.0
-MAINLINE_KMH = 120.0
-RAMP_KMH = 60.0
 
 MP_X = UPSTREAM_M  # merging point: start of the merging area
 MERGE_END_X = UPSTREAM_M + MERGE_AREA_M  # end of the acceleration lane
@@ -161,7 +163,7 @@ BANNED_CHANGE_CLASSES = ("emergency", "authority")
 
 def plain_xml() -> dict[str, str]:
     """The netconvert plain-XML sources: {'nod': ..., 'edg': ..., 'con': ...}."""
-    main_mps, ramp_mps = MAINLINE_KMH / 3.6, RAMP_KMH / 3.6
+    main_mps, ramp_mps = MAINLINE_KMH / KMH_PER_MPS, RAMP_KMH / KMH_PER_MPS
     nodes = [f'    <node id="n{i}" x="{x:.2f}" y="0.00" type="priority"/>' for i, x in _nodes()]
     # The ramp starts 700 m upstream of MP, offset to the right, and runs straight into MP;
     # its length is set explicitly so that the geometry's slant does not change it.

@@ -8,9 +8,7 @@ and why:
   values, so that h(v) = (CC0 + L + CC1 v) / v of the optimiser is the simulated headway.
 * ``cc2=0`` (following variation): W99's default 4 m is a human driver's perception
   threshold that lets the gap drift by up to 4 m before reacting; an automated vehicle holds
-  its gap. Measured on this machine (``benchmarks/headway_check.py``, 2026-12-13): behind a
-  leader at 75 / 85 / 100 km/h followers hold h(v) within -0.3 to -0.5 % with cc2 = 0, and
-  sit 4.8 to 6.3 % above it with cc2 = 4 m (1.210 s instead of 1.149 s at 85 km/h).
+  its gap: with cc2 = 0 followers hold h(v) of the plan (``benchmarks/headway_check.py``).
 * ``speedDev=0``, ``speedFactor=1``: automated vehicles hold the speed limit exactly
   (120 km/h on the mainline, 60 km/h on the ramp), which is what the plan assumes of the
   outer lane (v_O = 120 km/h). SUMO's default speedDev 0.1 would spread desired speeds by 10 %.
@@ -24,13 +22,15 @@ The HDV (:data:`HUMAN_DEFAULT`) is the same car driven by a person: SUMO's defau
 model with its driver imperfection ``sigma=0.5`` (SUMO's default: the driver randomly fails to
 reach the speed it could drive, so following distances and speeds fluctuate), reaction time
 ``tau=1`` s (SUMO's default), and ``speedDev=0.1`` (desired speeds spread +-10 % around the
-limit, one draw per driver). Why not W99 with its human thresholds (cc2 = 4 m): in the WP queue
-a W99 CAV behind a stopped W99 HDV closed in to within W99's collision distance (2 of 3 mixed
-runs of 1800 s at 2C, 2026-12-13); Krauss's safe speed keeps such queues collision-free.
+limit, one draw per driver). Not W99 with its human thresholds (cc2 = 4 m): W99 CAVs queued
+behind such drivers collided; Krauss's safe speed keeps such queues collision-free.
 ``vClass="private"`` has SUMO's passenger defaults in every attribute (checked on SUMO 1.28)
 and exists only so that lane permissions can tell the two apart: the controller's dynamic
 lane-change ban is a command to CAVs, not a sign, so it lists ``private`` among the classes
 still allowed to change; the static ban of the network (a solid line) binds both.
+
+The measurements behind these choices are in ``docs/design.md`` (Evidence behind the code's
+choices).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from comc_sumo.errors import ParameterError
-from comc_sumo.params import checked_replace, is_number
+from comc_sumo.params import CAV_CC1_S, CAV_LENGTH_M, CAV_MIN_GAP_M, checked_replace, is_number
 
 CAV_TYPE_ID = "cav"
 HUMAN_TYPE_ID = "hdv"
@@ -55,9 +55,9 @@ _TEXT_FIELDS = ("v_class", "car_follow_model")
 class VehicleType:
     """SUMO vType attributes of a vehicle: by default the CAV (module docstring: why)."""
 
-    length_m: float = 4.37
-    min_gap_m: float = 1.5  # W99 CC0
-    cc1_s: float = 0.9
+    length_m: float = CAV_LENGTH_M
+    min_gap_m: float = CAV_MIN_GAP_M  # W99 CC0
+    cc1_s: float = CAV_CC1_S
     cc2_m: float = 0.0
     speed_dev: float = 0.0
     speed_factor: float = 1.0
@@ -91,9 +91,8 @@ class VehicleType:
         Krauss without imperfection, same car.
 
         W99 lets a follower creep into a standing queue until the gap is under its collision
-        distance (0.1 minGap): in mixed traffic that gave 5 ramp-queue collisions in 15 CoMC
-        runs of 7200 s (1A at 75 % and 50 % CAVs, 2026-12-14). Krauss's safe speed keeps every
-        standstill gap at minGap; the controller puts the CAV back on its W99 type when it
+        distance (0.1 minGap), which ended in queue collisions; Krauss's safe speed keeps every
+        standstill gap at minGap. The controller puts the CAV back on its W99 type when it
         launches it or lets it go, so nothing on the mainline changes.
         """
         return self.replace(car_follow_model="Krauss", sigma=0.0)

@@ -117,3 +117,31 @@ def test_mixed_traffic_fields_and_sweep_variants(tmp_path):
         base.variant(cav_penetration=-0.1)
     with pytest.raises(ScenarioError, match="rho"):
         base.variant(rho=2.0)
+
+
+@pytest.mark.parametrize(
+    ("table", "field", "says"),
+    [
+        ("params", "d_prime_m = 600", "cannot be changed"),
+        ("params", "v_o_kmh = 130", "speed limit"),
+        ("params", "v_r_kmh = 50", "speed limit"),
+        ("params", "cc1_s = 1.2", "set vehicle.cc1_s instead"),
+        ("params", "length_m = 5.0", "set vehicle.length_m instead"),
+    ],
+)
+def test_a_parameter_the_site_or_the_vehicle_fixes_is_refused(tmp_path, table, field, says):
+    path = tmp_path / "s.toml"
+    path.write_text(f"[demand]\nq_m_vph_per_lane = 2000\nq_r_vph = 300\n[{table}]\n{field}\n")
+    with pytest.raises(ScenarioError, match=says):
+        load_scenario(path)
+
+
+def test_the_vehicle_dimensions_reach_the_plan(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        "[demand]\nq_m_vph_per_lane = 2000\nq_r_vph = 300\n"
+        "[vehicle]\nlength_m = 5.0\nmin_gap_m = 2.0\ncc1_s = 1.0\n"
+    )
+    s = load_scenario(path)
+    assert (s.params.length_m, s.params.cc0_m, s.params.cc1_s) == (5.0, 2.0, 1.0)
+    assert (s.vehicle.length_m, s.vehicle.min_gap_m, s.vehicle.cc1_s) == (5.0, 2.0, 1.0)
