@@ -78,22 +78,7 @@ def run_batch(
     pool of ``workers`` (or this process when ``workers == 1``). A run that raises is
     reported, its logs kept beside the results, and the others carry on.
     """
-    summaries: dict[int, dict] = {}
-    todo = []
-    for i, spec in enumerate(specs):
-        done = None if force else read_summary(spec.folder(out_root))
-        if done is not None:
-            summaries[i] = done
-        else:
-            todo.append(i)
-    other = sorted(
-        {s.get("package_version", "unknown") for s in summaries.values()} - {package_version()}
-    )
-    if other:
-        raise ResultsError(
-            f"{out_root} holds runs made by comc_sumo {', '.join(other)} (this is "
-            f"{package_version()}); refusing to mix them: choose another --out or use --force"
-        )
+    summaries, todo = _complete_runs(specs, out_root, force)
     if len(todo) < len(specs):
         log(f"{len(specs) - len(todo)} complete run(s) skipped (use --force to redo them)")
     failed: list[RunFailure] = []
@@ -131,6 +116,30 @@ def run_batch(
             if own:
                 pool.shutdown()
     return BatchResult([summaries[i] for i in sorted(summaries)], failed)
+
+
+def _complete_runs(
+    specs: Sequence[RunSpec], out_root: Path, force: bool
+) -> tuple[dict[int, dict], list[int]]:
+    """The summaries of the specs already complete (by index) and the indices still to run;
+    refuses a folder that holds runs of another package version."""
+    summaries: dict[int, dict] = {}
+    todo = []
+    for i, spec in enumerate(specs):
+        done = None if force else read_summary(spec.folder(out_root))
+        if done is not None:
+            summaries[i] = done
+        else:
+            todo.append(i)
+    other = sorted(
+        {s.get("package_version", "unknown") for s in summaries.values()} - {package_version()}
+    )
+    if other:
+        raise ResultsError(
+            f"{out_root} holds runs made by comc_sumo {', '.join(other)} (this is "
+            f"{package_version()}); refusing to mix them: choose another --out or use --force"
+        )
+    return summaries, todo
 
 
 class DaskExecutor:

@@ -186,27 +186,12 @@ def solve_plan(
             max_ramp_flow_vph=_max_ramp_flow(g, p),
         )
 
-    if g.q_o <= 0:
-        return no_plan(
-            f"the outer lane's original flow q_O = {g.q_o * S_PER_H:.1f} veh/h (16) is not "
-            f"positive: rho = {p.rho} moves every outer-lane vehicle to the inner lane"
-        )
-    if not g.stable.any():
-        return no_plan(
-            "no cooperative speed between v_crit and v_O gives a forward shockwave 0 < w < v_O (9)"
-        )
-    feasible = _clears_in_time(g, lam, p.d_prime_m)
-    if not feasible.any():
-        return no_plan(
-            f"no platoon size n <= {p.n_max} clears the shockwave in time (8) at "
-            f"q_r = {q_r_vph:g} veh/h; the largest accommodated ramp flow at this q_m and "
-            f"rho is {_max_ramp_flow(g, p)} veh/h"
-        )
-
+    reason = _infeasible(g, lam, q_r_vph, p)
+    if reason is not None:
+        return no_plan(reason)
     m, sum_main, sum_ramp, r, total = _objective(g, lam, p)
-    total = np.where(feasible, total, np.inf)
+    total = np.where(_clears_in_time(g, lam, p.d_prime_m), total, np.inf)
     i, j = np.unravel_index(int(np.argmin(total)), total.shape)
-
     vc, nn, hc, dd = float(g.v_c[i, 0]), int(g.n[0, j]), float(g.h_c[i, 0]), float(g.d[i, j])
     run_up = dd - nn * hc * vc
     return Plan(
@@ -233,6 +218,26 @@ def solve_plan(
         gap_needed_s=(nn + 1) * hc,
         gap_at_mp_s=g.h_g + dd / vc - dd / p.v_o_mps,
     )
+
+
+def _infeasible(g: _Grid, lam: float, q_r_vph: float, p: ModelParams) -> str | None:
+    """Why no (n, v_C) pair is feasible, or None when one is."""
+    if g.q_o <= 0:
+        return (
+            f"the outer lane's original flow q_O = {g.q_o * S_PER_H:.1f} veh/h (16) is not "
+            f"positive: rho = {p.rho} moves every outer-lane vehicle to the inner lane"
+        )
+    if not g.stable.any():
+        return (
+            "no cooperative speed between v_crit and v_O gives a forward shockwave 0 < w < v_O (9)"
+        )
+    if not _clears_in_time(g, lam, p.d_prime_m).any():
+        return (
+            f"no platoon size n <= {p.n_max} clears the shockwave in time (8) at "
+            f"q_r = {q_r_vph:g} veh/h; the largest accommodated ramp flow at this q_m and "
+            f"rho is {_max_ramp_flow(g, p)} veh/h"
+        )
+    return None
 
 
 def _objective(g: _Grid, lam: float, p: ModelParams):

@@ -341,11 +341,16 @@ def write_report(out: Path) -> pd.DataFrame:
     return table
 
 
-def write_max_ramp_flow(out: Path) -> Path:
-    """The study's Fig. 3 (the optimiser's sweep; no simulation) beside the run figures."""
+def write_max_ramp_flow(out: Path, *, force: bool = False) -> Path:
+    """The study's Fig. 3 (the optimiser's sweep; no simulation) beside the run figures.
+
+    It depends on no run, so it is drawn once per folder (``force``: again)."""
     from comc_sumo.plan_tables import max_ramp_flow_sweep
     from comc_sumo.plots import plot_max_ramp_flow
 
+    figure = out / "max_ramp_flow.png"
+    if figure.is_file() and (out / "max_ramp_flow.csv").is_file() and not force:
+        return figure
     df = max_ramp_flow_sweep([0.2, 0.5, 0.8])
     df.to_csv(out / "max_ramp_flow.csv", index=False)
     return plot_max_ramp_flow(df, out / "max_ramp_flow.png")

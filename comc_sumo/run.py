@@ -112,23 +112,21 @@ def _seeds(args, scenario: Scenario) -> list[int]:
     return list(scenario.seeds)
 
 
-def _main(argv: Sequence[str] | None) -> int:
-    args = build_parser().parse_args(argv)
+def _specs(args) -> list[RunSpec]:
+    """The run specs the arguments ask for; an infeasible CoMC demand is refused up front."""
     kinds = [c.strip() for c in args.cases.split(",") if c.strip()]
     if not kinds:
         raise UsageError(f"--cases {args.cases!r}: give one or more of {', '.join(KINDS)}")
     cases = [Case.named(k, args.plan, args.strategy) for k in kinds]
     if args.duration is not None and not (args.duration > 0):
         raise UsageError(f"--duration {args.duration:g} must be > 0 s")
-    if args.workers < 1:
-        raise UsageError(f"--workers {args.workers} must be >= 1")
     pens = _number_list(args.penetration, "--penetration", 0.0, 1.0)
     rhos = _number_list(args.rho, "--rho", 0.0, 1.0)
     variants = sweep_variants(load_scenarios(args.scenario), cases, pens, rhos)
     for s, c in variants:
         if c.is_controlled:
             comc_plan(s)  # refuse an infeasible demand before any run starts
-    specs = [
+    return [
         RunSpec(
             scenario=s,
             case=c,
@@ -140,6 +138,13 @@ def _main(argv: Sequence[str] | None) -> int:
         for s, c in variants
         for k in _seeds(args, s)
     ]
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.workers < 1:
+        raise UsageError(f"--workers {args.workers} must be >= 1")
+    specs = _specs(args)
     _check_writable(args.out)
     executor = DaskExecutor(args.scheduler) if args.scheduler else None
     try:

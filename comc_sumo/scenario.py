@@ -187,22 +187,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     if not _positive(duration):
         raise fail("duration_s", duration, "must be a number of seconds > 0")
 
-    demand = _table(data, "demand", where, required=True)
-    _no_unknown(demand, _DEMAND_KEYS, "demand.", where)
-    profile = _profile(demand.get("profile"), where, fail)
-    flows = {}
-    for i, key in ((1, "q_m_vph_per_lane"), (2, "q_r_vph")):
-        if key in demand:
-            flows[key] = demand[key]
-        elif profile is not None:  # the fixed plan is for the time-average demand
-            flows[key] = _time_average(profile, i, float(duration))
-        else:
-            raise ScenarioError(f"{where}: demand.{key} is missing")
-        if not _positive(flows[key]):
-            raise fail(f"demand.{key}", flows[key], "must be a number > 0")
-    if profile is None:
-        profile = ((0.0, flows["q_m_vph_per_lane"], flows["q_r_vph"]),)
-
+    flows, profile = _demand(data, where, float(duration), fail)
     seeds = data.get("seeds", list(range(1, 11)))
     if (
         not isinstance(seeds, list)
@@ -226,28 +211,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     if not (is_number(penetration) and 0 <= penetration <= 1):
         raise fail("cav_penetration", penetration, "must be a number in [0, 1]")
 
-    reference = _table(data, "reference", where)
-    _no_unknown(reference, {"plan", *REFERENCE_CASES}, "reference.", where)
-    ref_plan = None
-    if "plan" in reference:
-        rp = _table(reference, "plan", where, prefix="reference.")
-        _no_unknown(rp, _REFERENCE_PLAN_KEYS, "reference.plan.", where)
-        missing = _REFERENCE_PLAN_KEYS - set(rp)
-        if missing:
-            raise ScenarioError(f"{where}: reference.plan is missing {sorted(missing)}")
-        for key in sorted(_REFERENCE_PLAN_KEYS):
-            if not _positive(rp[key]):
-                raise fail(f"reference.plan.{key}", rp[key], "must be a number > 0")
-        ref_plan = ReferencePlan(v_c_kmh=rp["v_c_kmh"], d_m=rp["d_m"], n=int(rp["n"]))
-    ref_results: dict[str, dict[str, float]] = {}
-    for case in REFERENCE_CASES:
-        if case in reference:
-            rows = _table(reference, case, where, prefix="reference.")
-            _no_unknown(rows, _REFERENCE_RESULT_KEYS, f"reference.{case}.", where)
-            for key, value in rows.items():
-                if not (is_number(value) and value >= 0):
-                    raise fail(f"reference.{case}.{key}", value, "must be a number >= 0")
-            ref_results[case] = dict(rows)
+    ref_plan, ref_results = _reference(data, where, fail)
 
     return Scenario(
         name=name.strip(),
@@ -298,6 +262,55 @@ def _params(overrides: Mapping[str, Any], vehicle: VehicleType, where: str) -> M
         return default.replace(**overrides, **from_vehicle)
     except ComcError as exc:
         raise ScenarioError(f"{where}: params.{exc}") from None
+
+
+def _demand(data: Mapping[str, Any], where: str, duration: float, fail):
+    """[demand]: the plan's (q_m, q_r) and the piecewise-constant profile of the arrivals."""
+    demand = _table(data, "demand", where, required=True)
+    _no_unknown(demand, _DEMAND_KEYS, "demand.", where)
+    profile = _profile(demand.get("profile"), where, fail)
+    flows = {}
+    for i, key in ((1, "q_m_vph_per_lane"), (2, "q_r_vph")):
+        if key in demand:
+            flows[key] = demand[key]
+        elif profile is not None:  # the fixed plan is for the time-average demand
+            flows[key] = _time_average(profile, i, duration)
+        else:
+            raise ScenarioError(f"{where}: demand.{key} is missing")
+        if not _positive(flows[key]):
+            raise fail(f"demand.{key}", flows[key], "must be a number > 0")
+    if profile is None:
+        profile = ((0.0, flows["q_m_vph_per_lane"], flows["q_r_vph"]),)
+
+    return flows, profile
+
+
+def _reference(data: Mapping[str, Any], where: str, fail):
+    """[reference]: the study's plan and results, for comparison only."""
+    reference = _table(data, "reference", where)
+    _no_unknown(reference, {"plan", *REFERENCE_CASES}, "reference.", where)
+    ref_plan = None
+    if "plan" in reference:
+        rp = _table(reference, "plan", where, prefix="reference.")
+        _no_unknown(rp, _REFERENCE_PLAN_KEYS, "reference.plan.", where)
+        missing = _REFERENCE_PLAN_KEYS - set(rp)
+        if missing:
+            raise ScenarioError(f"{where}: reference.plan is missing {sorted(missing)}")
+        for key in sorted(_REFERENCE_PLAN_KEYS):
+            if not _positive(rp[key]):
+                raise fail(f"reference.plan.{key}", rp[key], "must be a number > 0")
+        ref_plan = ReferencePlan(v_c_kmh=rp["v_c_kmh"], d_m=rp["d_m"], n=int(rp["n"]))
+    ref_results: dict[str, dict[str, float]] = {}
+    for case in REFERENCE_CASES:
+        if case in reference:
+            rows = _table(reference, case, where, prefix="reference.")
+            _no_unknown(rows, _REFERENCE_RESULT_KEYS, f"reference.{case}.", where)
+            for key, value in rows.items():
+                if not (is_number(value) and value >= 0):
+                    raise fail(f"reference.{case}.{key}", value, "must be a number >= 0")
+            ref_results[case] = dict(rows)
+
+    return ref_plan, ref_results
 
 
 def _profile(rows: object, where: str, fail) -> tuple[tuple[float, float, float], ...] | None:

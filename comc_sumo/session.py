@@ -59,25 +59,15 @@ class SumoConfig:
         (the network) are written as absolute paths.
         """
 
+        base = path.parent
+
         def rel(p: Path) -> str:
-            inside = p.resolve().is_relative_to(path.parent.resolve())
-            return os.path.relpath(p, path.parent) if inside else str(p.resolve())
+            return _relative(p, base)
 
         def opt(name: str, value: object) -> str:
-            return f'        <{name} value="{rel(value) if isinstance(value, Path) else value}"/>'
+            return _option(name, value, base)
 
-        outputs = []
-        if self.tripinfo_file is not None:
-            outputs += [
-                opt("tripinfo-output", self.tripinfo_file),
-                # vehicles still driving (or waiting to be inserted) at the end are written
-                # too: a congested run must not look good by leaving its slowest out
-                opt("tripinfo-output.write-unfinished", "true"),
-            ]
-        if self.statistics_file is not None:
-            outputs.append(opt("statistic-output", self.statistics_file))
-        if self.collision_file is not None:
-            outputs.append(opt("collision-output", self.collision_file))
+        outputs = self._output_options(base)
         report = [opt("no-step-log", "true"), opt("duration-log.disable", "true")]
         text = "\n".join(
             [
@@ -118,6 +108,32 @@ class SumoConfig:
         )
         path.write_text(text, encoding="utf-8")
         return path
+
+    def _output_options(self, base: Path) -> list[str]:
+        outputs = []
+        if self.tripinfo_file is not None:
+            outputs += [
+                _option("tripinfo-output", self.tripinfo_file, base),
+                # vehicles still driving (or waiting to be inserted) at the end are written
+                # too: a congested run must not look good by leaving its slowest out
+                _option("tripinfo-output.write-unfinished", "true", base),
+            ]
+        if self.statistics_file is not None:
+            outputs.append(_option("statistic-output", self.statistics_file, base))
+        if self.collision_file is not None:
+            outputs.append(_option("collision-output", self.collision_file, base))
+        return outputs
+
+
+def _relative(p: Path, base: Path) -> str:
+    """p relative to base if it lies inside it, else absolute."""
+    inside = p.resolve().is_relative_to(base.resolve())
+    return os.path.relpath(p, base) if inside else str(p.resolve())
+
+
+def _option(name: str, value: object, base: Path) -> str:
+    shown = _relative(value, base) if isinstance(value, Path) else value
+    return f'        <{name} value="{shown}"/>'
 
 
 class SumoSession:
