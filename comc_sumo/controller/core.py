@@ -51,7 +51,6 @@ Queue = list[tuple[str, VehicleState]]
 class ControllerConfig:
     """Choices of the controller that the plan does not fix (``docs/design.md``: why)."""
 
-    strategy: str = DEFAULT_STRATEGY
     wp_to_mp_m: float = site.WP_TO_MP_M
     launch_accel_fraction: float = 0.8  # of a_max: headroom for the position feedback
     speed_change_rate_mps2: float = 1.5  # F's comfortable deceleration to v_C
@@ -70,6 +69,7 @@ class ControllerConfig:
     cycle_timeout_s: float = 120.0  # beyond d / v_C
     # how a member still moving up in the queue comes to rest: the vehicle's own decel
     stop_decel_mps2: float = VehicleType().decel_mps2
+    strategy: str = DEFAULT_STRATEGY  # the policies (controller.strategy.STRATEGIES)
     plan_mode: str = "fixed"  # or "adaptive": re-solved online (planner.AdaptivePlanner)
     estimate_window_s: float = 600.0
     min_rho_cycle_time_s: float = 180.0  # of cycles in the window before rho is measured
