@@ -97,9 +97,9 @@ BASE = Case(CaseKind.BASE)
 COMC = Case(CaseKind.COMC)
 
 
-def is_controlled_label(label: str) -> bool:
-    """Whether a results label names a controlled case (unknown labels are not)."""
+def kind_of(label: str) -> CaseKind | None:
+    """The kind of case a results label names; None for a label this version does not write."""
     try:
-        return Case.parse(label).is_controlled
+        return Case.parse(label).kind
     except ComcError:
-        return False
+        return None

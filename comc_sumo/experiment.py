@@ -51,10 +51,6 @@ class RunSpec:
         if self.seed < 0:
             raise ParameterError(f"seed {self.seed} must be >= 0")
 
-    @property
-    def label(self) -> str:
-        return self.case.label
-
     def folder(self, out_root: Path) -> Path:
         return layout.run_folder(out_root, self.scenario.name, self.case.label, self.seed)
 

@@ -25,10 +25,6 @@ STATISTICS_FILE = "statistics.xml"
 COLLISION_XML_FILE = "collisions.xml"
 ERROR_FILE = "error.txt"
 
-# what the report reads of every run, and of every controlled run besides
-RUN_TABLES = (VEHICLES_FILE, SPEED_CELLS_FILE, COLLISIONS_FILE)
-CONTROLLER_TABLES = (CYCLES_FILE, MEMBERS_FILE, TRACE_FILE, PLANS_FILE)
-
 
 def run_folder(out: Path, scenario: str, case_label: str, seed: int) -> Path:
     return out / scenario / case_label / f"seed-{seed}"

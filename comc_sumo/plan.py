@@ -189,6 +189,13 @@ def solve_plan(
     reason = _infeasible(g, lam, q_r_vph, p)
     if reason is not None:
         return no_plan(reason)
+    return _best_plan(q_m_vph_per_lane, q_r_vph, g, lam, p)
+
+
+def _best_plan(
+    q_m_vph_per_lane: float, q_r_vph: float, g: _Grid, lam: float, p: ModelParams
+) -> Plan:
+    """The feasible (n, v_C) of least total delay (1), with the quantities it implies."""
     m, sum_main, sum_ramp, r, total = _objective(g, lam, p)
     total = np.where(_clears_in_time(g, lam, p.d_prime_m), total, np.inf)
     i, j = np.unravel_index(int(np.argmin(total)), total.shape)

@@ -17,7 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from comc_sumo import layout, measure, site
-from comc_sumo.cases import BASE, COMC, Case, is_controlled_label
+from comc_sumo.cases import BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
 from comc_sumo.params import KMH_PER_MPS, kmh_to_mps
@@ -83,7 +83,7 @@ def study_table(runs: pd.DataFrame) -> pd.DataFrame:
         table["expected_cycles_per_run"] = g["expected_cycles"].mean()
     table.insert(0, "seeds", g.size())
     table = table.reset_index()
-    base = table[~table["case"].map(is_controlled_label)].set_index("scenario")
+    base = table[table["case"].map(kind_of) == CaseKind.BASE].set_index("scenario")
     for m in ("all_delay_s", "mainline_delay_s", "ramp_delay_s"):
         ref = table["scenario"].map(base[m]) if len(base) else float("nan")
         table[f"{m}_change_pct"] = 100.0 * (table[m] - ref) / ref
@@ -239,9 +239,9 @@ def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
     for col, default in (("scenario_family", runs["scenario"]), ("cav_penetration", 1.0)):
         runs[col] = runs[col].fillna(default) if col in runs else default
     key = ["scenario_family", "cav_penetration"]
-    controlled = runs["case"].map(is_controlled_label)
-    base = runs[~controlled].groupby(key)[list(SWEEP_DELAYS)].mean()
-    comc = runs[controlled]
+    kinds = runs["case"].map(kind_of)
+    base = runs[kinds == CaseKind.BASE].groupby(key)[list(SWEEP_DELAYS)].mean()
+    comc = runs[kinds == CaseKind.COMC]
     if comc.empty or base.empty:
         return pd.DataFrame()
     g = comc.groupby([*key, "case", "rho_planned"])
@@ -321,7 +321,7 @@ def write_report(out: Path) -> pd.DataFrame:
     (out / "summary.md").write_text(
         markdown_table(table) + "\n" + safety_markdown(table), encoding="utf-8"
     )
-    controlled = runs["case"].map(is_controlled_label)
+    controlled = runs["case"].map(kind_of) == CaseKind.COMC
     pairs = sorted(set(runs.loc[controlled, ["scenario", "case"]].itertuples(index=False)))
     if pairs:
         breakdown = pd.concat([ramp_delay_breakdown(out, sc, case) for sc, case in pairs])
@@ -333,7 +333,7 @@ def write_report(out: Path) -> pd.DataFrame:
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
     labels = set(table["case"])
     if BASE.label in labels:
-        for case in sorted(c for c in labels if is_controlled_label(c)):
+        for case in sorted(c for c in labels if kind_of(c) is CaseKind.COMC):
             name = "delay_changes.png" if case == COMC.label else f"delay_changes_{case}.png"
             plot_delay_changes(table, out / name, case, BASE.label)
     write_sweep(out, runs)

@@ -15,7 +15,7 @@ from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
 from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
-FREE_LANE_CHANGE_MODE = 0  # no lane changes: F keeps its lane for the whole cycle
+NO_LANE_CHANGES = 0  # lane-change mode 0: no changes at all: F keeps its lane for the whole cycle
 
 
 class Commands:
@@ -54,7 +54,7 @@ class Commands:
     def take_facilitating(self, f: str) -> int:
         """F keeps its lane from now on; returns its lane-change mode before."""
         before = self.sim.lane_change_mode(f)
-        self.sim.set_lane_change_mode(f, FREE_LANE_CHANGE_MODE)
+        self.sim.set_lane_change_mode(f, NO_LANE_CHANGES)
         return before
 
     def release_facilitating(self, f: str, lc_mode_before: int) -> None:

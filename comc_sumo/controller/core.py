@@ -18,7 +18,7 @@ import pandas as pd
 from comc_sumo import site
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.commands import Commands, ban_lanes
-from comc_sumo.controller.planner import PLAN_MODES, make_planner
+from comc_sumo.controller.planner import make_planner
 from comc_sumo.controller.recorder import (
     Counters,
     Recorder,
@@ -96,8 +96,6 @@ class CoMCController:
     ) -> None:
         self.sim, self.plan, self.params = sim, plan, params
         self.cfg = cfg = config or ControllerConfig()
-        if cfg.plan_mode not in PLAN_MODES:
-            raise ParameterError(f"plan mode {cfg.plan_mode!r}: give one of {PLAN_MODES}")
         self.strategy = strategy_named(cfg.strategy)
         self.a_launch = cfg.launch_accel_fraction * params.a_max_mps2
         if not self._reachable(plan):
@@ -117,7 +115,6 @@ class CoMCController:
         self.commands = Commands(sim, params, cfg.lc_assertive)
         self.recorder = Recorder()
         self.counters = Counters()
-        self.dt = sim.step_length_s
         self.cycle: Cycle | None = None
         self.cycles: list[Cycle] = []
         self.ramp = RampBook()
