@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import tomllib
 from collections.abc import Sequence
 from functools import cache
@@ -284,46 +285,56 @@ def ramp_delay_breakdown(folders: Sequence[Path], scenario: str, case: str) -> p
     """Where a CoMC platoon vehicle's delay comes from, mean over members of all seeds (s).
 
     Each part is the time spent minus the ideal time over the same stretch at the design
-    speeds (60 km/h on the ramp, 120 km/h on the mainline), so the parts add up to the delay:
-    approach (entry to joining the queue), wait for n (joining to the request), wait for F
-    (request to the member's own launch), run-up (launch to merging, from rest), after the
-    merge (merge to the exit point).
+    speeds (60 km/h on the ramp, 120 km/h on the mainline), so the parts add up to the delay.
+    A member's timeline: approach (entry to joining the queue, or to its launch if it was
+    requested before it stopped), wait for n (to the moment its cycle was due), wait for an
+    F that qualifies (due to the request), request to launch (the lead the plan's d / v_C
+    gives the speed change, less the run-up), run-up (launch to merging, from rest), after
+    the merge (merge to the exit point). Runs without ``t_due_s`` leave the F part empty.
     """
-    v_ramp, v_main = kmh_to_mps(site.RAMP_KMH), kmh_to_mps(site.MAINLINE_KMH)
-    x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
-    rows = []
-    for folder in map(Path, folders):
-        summary = folder / layout.SUMMARY_FILE
-        if json.loads(summary.read_text(encoding="utf-8")).get("platoon_vehicles", 1) == 0:
-            continue  # no cycle ran (mixed traffic): members.csv is empty
-        members = read_table(folder / layout.MEMBERS_FILE)
-        vehicles = read_table(folder / layout.VEHICLES_FILE).set_index("id")
-        m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
-        ideal_merge_x = m["x_merge_m"].clip(upper=site.MP_X)
-        beyond = m["x_merge_m"] - ideal_merge_x
-        parts = pd.DataFrame(
-            {
-                "approach_s": m["t_registered_s"]
-                - m["entry_s"]
-                - (m["x_start_m"] - x_entry) / v_ramp,
-                "wait_for_n_s": m["t_request_s"] - m["t_registered_s"],
-                "wait_for_f_s": m["t_launch_s"] - m["t_request_s"],
-                "run_up_s": m["t_merge_s"]
-                - m["t_launch_s"]
-                - (ideal_merge_x - m["x_start_m"]) / v_ramp
-                - beyond / v_main,
-                "after_merge_s": m["exit_s"]
-                - m["t_merge_s"]
-                - (measure.EXIT_X - m["x_merge_m"]) / v_main,
-                "delay_s": m["delay_s"],
-            }
-        )
-        rows.append(parts)
+    rows = [_member_parts(f) for f in map(Path, folders)]
+    rows = [r for r in rows if r is not None]
     head = {"scenario": scenario, "case": case}
     if not rows:
         return pd.DataFrame([{**head, "members": 0}])
     parts = pd.concat(rows)
     return pd.DataFrame([{**head, "members": len(parts), **parts.mean().to_dict()}])
+
+
+def _member_parts(folder: Path) -> pd.DataFrame | None:
+    """The breakdown's parts for every merged member of one run (None: no cycle ran)."""
+    summary = folder / layout.SUMMARY_FILE
+    if json.loads(summary.read_text(encoding="utf-8")).get("platoon_vehicles", 1) == 0:
+        return None  # no cycle ran (mixed traffic): members.csv is empty
+    v_ramp, v_main = kmh_to_mps(site.RAMP_KMH), kmh_to_mps(site.MAINLINE_KMH)
+    x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
+    members = read_table(folder / layout.MEMBERS_FILE)
+    vehicles = read_table(folder / layout.VEHICLES_FILE).set_index("id")
+    m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
+    launch = m["t_launch_s"]
+    joined = m["t_registered_s"].fillna(launch).clip(upper=launch)
+    due = m["t_due_s"] if "t_due_s" in m else m["t_request_s"]
+    due = due.clip(lower=joined, upper=launch)
+    request = m["t_request_s"].clip(lower=due, upper=launch)
+    ideal_merge_x = m["x_merge_m"].clip(upper=site.MP_X)
+    beyond = m["x_merge_m"] - ideal_merge_x
+    f_part = request - due if "t_due_s" in m else math.nan
+    return pd.DataFrame(
+        {
+            "approach_s": joined - m["entry_s"] - (m["x_start_m"] - x_entry) / v_ramp,
+            "wait_for_n_s": due - joined,
+            "wait_for_qualifying_f_s": f_part,
+            "request_to_launch_s": launch - request,
+            "run_up_s": m["t_merge_s"]
+            - launch
+            - (ideal_merge_x - m["x_start_m"]) / v_ramp
+            - beyond / v_main,
+            "after_merge_s": m["exit_s"]
+            - m["t_merge_s"]
+            - (measure.EXIT_X - m["x_merge_m"]) / v_main,
+            "delay_s": m["delay_s"],
+        }
+    )
 
 
 SWEEP_DELAYS = ("all_delay_s", "mainline_delay_s", "ramp_delay_s")

@@ -90,11 +90,15 @@ def _simulation_options(p: OneLineParser) -> None:
 
 def _comc_options(p: OneLineParser) -> None:
     """How CoMC runs: strategy, plan mode, sweeps of penetration and rho."""
+    names = ",".join(STRATEGIES)
     p.add_argument(
+        "--controller",
         "--strategy",
-        choices=tuple(STRATEGIES),
+        dest="controller",
+        metavar=f"{{{names}}}[,...]",
         default="paper",
-        help="CoMC strategy (default paper: the study's cycle)",
+        help="CoMC controller strategy, or several side by side on the same arrivals "
+        "(default paper: the study's cycle; docs/strategies.md)",
     )
     p.add_argument(
         "--plan",
@@ -162,11 +166,21 @@ def _cases(args) -> list[Case]:
     kinds = [c.strip() for c in args.cases.split(",") if c.strip()]
     if not kinds:
         raise UsageError(f"--cases {args.cases!r}: give one or more of {', '.join(KINDS)}")
-    cases = [Case.named(k, args.plan, args.strategy) for k in kinds]
+    strategies = [c.strip() for c in args.controller.split(",") if c.strip()]
+    for name in strategies or [args.controller]:
+        if name not in STRATEGIES:
+            raise UsageError(
+                f"--controller {name!r}: give one or more of {', '.join(STRATEGIES)}"
+            )
+    cases = [
+        Case.named(k, args.plan, name)
+        for k in kinds
+        for name in (strategies if Case.named(k).is_controlled else strategies[:1])
+    ]
     if not any(c.is_controlled for c in cases):
         for flag, value, default in (
             ("--plan", args.plan, "fixed"),
-            ("--strategy", args.strategy, "paper"),
+            ("--controller", args.controller, "paper"),
             ("--rho", args.rho, None),
         ):
             if value != default:

@@ -69,6 +69,11 @@ class ControllerConfig:
     cycle_timeout_s: float = 120.0  # beyond d / v_C
     # how a member still moving up in the queue comes to rest: the vehicle's own decel
     stop_decel_mps2: float = VehicleType().decel_mps2
+    # predictive strategy: ramp vehicles announce themselves this far before the WP (V2I
+    # range; inf: on entering the ramp) and stand this far apart at rest
+    announce_range_m: float = math.inf
+    queue_spacing_m: float = VehicleType().length_m + VehicleType().min_gap_m
+    flexible_candidates: int = 4  # how many F candidates the flexible appointment tries
     strategy: str = DEFAULT_STRATEGY  # the policies (controller.strategy.STRATEGIES)
     plan_mode: str = "fixed"  # or "adaptive": re-solved online (planner.AdaptivePlanner)
     estimate_window_s: float = 600.0
@@ -122,6 +127,7 @@ class CoMCController:
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )
         self._next_queue_check = 0.0
+        self._approaching: Queue = []  # CAVs moving up behind the queue, head first
         self._head_since: tuple[str, float] | None = None  # queue head, first seen when
         self._ready_since: tuple[str, float] | None = None  # head, since when a cycle is due
 
@@ -182,7 +188,9 @@ class CoMCController:
             for veh in run:
                 self._let_go(veh)
             self.counters.short_runs_let_go += len(run)
+            self._approaching = []
             return [(v, st) for v, st in scan.queue if v in claimed], False
+        self._approaching = list(scan.approaching_states)
         return list(scan.queue), scan.blocked and not scan.approaching
 
     def _maybe_request(self, t: float, queue: Queue, blocked: bool) -> None:
@@ -194,6 +202,7 @@ class CoMCController:
         if self._head_since is None or self._head_since[0] != head:
             self._head_since = (head, t)
         demand_over = t >= self.cfg.demand_end_s
+        queue = queue + self._joining(t, queue)
         n_wanted = self.strategy.request.size(
             len(queue), self.active, t - self._head_since[1], demand_over, blocked, self.cfg
         )
@@ -202,7 +211,7 @@ class CoMCController:
             return
         if self._ready_since is None or self._ready_since[0] != head:
             self._ready_since = (head, t)  # from now on a cycle is due: look for F
-        if self._appoint(t, queue[:n_wanted]):
+        if self._appoint(t, queue[:n_wanted], self._ready_since[1]):
             self._ready_since = None
             if n_wanted < self.active.n and blocked:
                 self.counters.blocked_requests += 1
@@ -213,6 +222,29 @@ class CoMCController:
             self._head_since = self._ready_since = None
         elif demand_over and not self._candidates():
             self._flush(queue)
+
+    def _joining(self, t: float, queue: Queue) -> Queue:
+        """The approaching vehicles (within announce range) a request may count on."""
+        wp_x = site.mainline_x(site.RAMP_EDGE, self.cfg.wp_pos_m)
+        near = [
+            (veh, st)
+            for veh, st in self._approaching
+            if wp_x - site.mainline_x(st.edge, st.pos_m) <= self.cfg.announce_range_m
+        ]
+        if not near:
+            return []
+        tail = queue[-1][1]
+        k = self.strategy.request.joining(
+            t,
+            len(queue),
+            site.mainline_x(tail.edge, tail.pos_m),
+            [(site.mainline_x(st.edge, st.pos_m), st.speed_mps) for _, st in near],
+            self.active,
+            self.cfg,
+            self.a_launch,
+            site.MP_X,
+        )
+        return near[:k]
 
     def _let_go(self, veh: str) -> None:
         self.commands.let_go(veh)
@@ -242,29 +274,34 @@ class CoMCController:
         out.sort(key=lambda vx: -vx[1])
         return out
 
-    def _appoint(self, t: float, queue: Queue) -> bool:
+    def _appoint(self, t: float, queue: Queue, t_due: float) -> bool:
         """Start a cycle if a fitting facilitating vehicle is there now; False if not."""
         rule = self.strategy.appointment
-        pick = rule.candidate(self._candidates(), self.active, self.params.v_o_mps, self.cfg)
-        f_state = self.sim.state(pick[0]) if pick is not None else None
+        for f, x_f in rule.candidates(
+            self._candidates(), self.active, self.params.v_o_mps, self.cfg
+        ):
+            a = self._try_facilitating(t, len(queue), f, x_f)
+            if a is not None:
+                self._start_cycle(t, a, tuple(v for v, _ in queue), t_due)
+                return True
+        return False
+
+    def _try_facilitating(self, t: float, n: int, f: str, x_f: float) -> Appointment | None:
+        """The appointment of F if its leader's gap holds n; None if not."""
+        f_state = self.sim.state(f)
         if f_state is None:
-            return False
-        f, x_f = pick
+            return None
         lead = self.sim.leader(f, site.MP_X - x_f + dec.LEADER_REACH_M)
         leader = None
         if lead is not None:
             l_state = self.sim.state(lead[0])
             x_l = x_f + lead[1] + self.params.length_m
             leader = dec.LeaderSeen(lead[0], x_l, l_state.speed_mps if l_state else None)
-        a = rule.appoint(
-            t, len(queue), f, x_f, f_state.speed_mps, leader, self.active, site.MP_X, self.cfg
+        return self.strategy.appointment.appoint(
+            t, n, f, x_f, f_state.speed_mps, leader, self.active, site.MP_X, self.cfg
         )
-        if a is None:
-            return False
-        self._start_cycle(t, a, tuple(v for v, _ in queue))
-        return True
 
-    def _start_cycle(self, t: float, a: Appointment, queue: tuple[str, ...]) -> None:
+    def _start_cycle(self, t: float, a: Appointment, queue: tuple[str, ...], t_due: float) -> None:
         banned = self.commands.ban_right_changes(ban_lanes(self.active.sc_x, site.EM_X))
         c = Cycle(
             cycle_id=len(self.cycles) + 1,
@@ -275,6 +312,8 @@ class CoMCController:
             lc_mode_before=self.commands.take_facilitating(a.facilitating),
             banned=banned,
             queue=queue,
+            t_due=t_due,
+            t_f_target=a.t_f_target,
         )
         self.commands.watch([a.facilitating] + ([a.leader] if a.leader else []))
         if c.cycle_id <= self.cfg.trace_cycles:

@@ -29,6 +29,11 @@ FOLLOWER_REACH_EXTRA_M = 200.0  # beyond the platoon's length, when looking for 
 ACCEL_LANE_END_MARGIN_M = 15.0  # a member this close to the acceleration lane's end failed
 TIME_EPS_S = 1e-9  # float slack in comparisons of simulated times
 SLOT_EPS = 1e-9  # float slack when counting how many headways a gap holds
+# predictive strategy (docs/strategies.md)
+ARRIVAL_MARGIN_S = 2.0  # a member counted before it stops must be at rest this long before launch
+LATE_LAUNCH_S = 1.0  # a member not at rest this long after its launch time waits for the next cycle
+ADAPT_DEADBAND_S = 0.1  # F is slowed further when it would reach MP this much too early
+F_FLOOR_FRACTION = 0.5  # an adapting F slows to no less than this share of v_C
 
 
 @dataclass(frozen=True)
@@ -38,6 +43,7 @@ class QueueScan:
     queue: tuple[tuple[str, VehicleState], ...]  # the registered prefix, without holes
     approaching: tuple[str, ...]  # CAVs behind the queue still moving up
     blocked: bool  # a human-driven vehicle stands behind: nobody else can join
+    approaching_states: tuple[tuple[str, VehicleState], ...] = ()  # the same, with states
 
 
 def scan_queue(
@@ -59,7 +65,7 @@ def scan_queue(
         key=lambda vs: -vs[1].pos_m,
     )
     queue: list[tuple[str, VehicleState]] = []
-    approaching: list[str] = []
+    approaching: list[tuple[str, VehicleState]] = []
     blocked = False
     for veh, st in on_ramp:
         if veh in released:
@@ -70,8 +76,8 @@ def scan_queue(
         if not approaching and (veh in registered or st.speed_mps < QUEUE_SPEED_MPS):
             queue.append((veh, st))
         else:
-            approaching.append(veh)
-    return QueueScan(tuple(queue), tuple(approaching), blocked)
+            approaching.append((veh, st))
+    return QueueScan(tuple(queue), tuple(v for v, _ in approaching), blocked, tuple(approaching))
 
 
 def closed_run_to_let_go(
@@ -111,6 +117,85 @@ def request_size(
     return queued if (demand_over or starving or blocked) else None
 
 
+def time_to_rest(t: float, x: float, speed_mps: float, stop_x: float, decel_mps2: float) -> float:
+    """When a vehicle at x comes to rest at stop_x, holding its speed and then braking at
+    ``decel_mps2`` (a vehicle already crawling closes the rest at ``QUEUE_SPEED_MPS``)."""
+    dist = max(stop_x - x, 0.0)
+    if speed_mps < QUEUE_SPEED_MPS:
+        return t + dist / QUEUE_SPEED_MPS
+    brake_m = speed_mps**2 / (2 * decel_mps2)
+    if dist <= brake_m:
+        return t + 2 * dist / speed_mps
+    return t + (dist - brake_m) / speed_mps + speed_mps / decel_mps2
+
+
+def run_up_s(x_start: float, mp_x: float, v_c_mps: float, a_launch_mps2: float) -> float:
+    """Launch to MP, from rest at x_start: accelerate to v_C, then hold it."""
+    return (mp_x - x_start) / v_c_mps + v_c_mps / (2 * a_launch_mps2)
+
+
+def joining_in_time(
+    t: float,
+    n_queued: int,
+    tail_x: float,
+    approaching: Sequence[tuple[float, float]],
+    plan: PlanInUse,
+    *,
+    mp_x: float,
+    a_launch_mps2: float,
+    spacing_m: float,
+    decel_mps2: float,
+) -> int:
+    """How many of the vehicles approaching the queue (x, speed; head first) a request made
+    now can count on: each is predicted at rest in its slot behind ``tail_x`` (the queue's
+    last vehicle) ``ARRIVAL_MARGIN_S`` before its launch, if F arrives at the earliest the
+    plan allows (t + d / v_C). At most n in all."""
+    t_f = t + plan.d_m / plan.v_c_mps
+    best = 0
+    for extra in range(1, min(len(approaching), plan.n - n_queued) + 1):
+        total, rest = n_queued + extra, -math.inf
+        ok = True
+        for j, (x, v) in enumerate(approaching[:extra]):
+            slot_x = tail_x - (j + 1) * spacing_m
+            rest = max(rest, time_to_rest(t, x, v, slot_x, decel_mps2))  # nobody overtakes
+            due = t_f - (total - (n_queued + j)) * plan.h_c_s
+            if rest + ARRIVAL_MARGIN_S > due - run_up_s(slot_x, mp_x, plan.v_c_mps, a_launch_mps2):
+                ok = False
+                break
+        if not ok:
+            break
+        best = extra
+    return best
+
+
+def speed_to_arrive(
+    t: float,
+    x: float,
+    speed_mps: float,
+    x_target: float,
+    t_target: float,
+    v_c_mps: float,
+    rate_mps2: float,
+) -> float:
+    """The speed F changes to now (at ``rate_mps2``, then held) to reach x_target at t_target,
+    between ``F_FLOOR_FRACTION`` v_C and v_C (bisection; later arrival needs a lower speed)."""
+    lo, hi = F_FLOOR_FRACTION * v_c_mps, v_c_mps
+    if arrival_if_changing_now(t, x, speed_mps, x_target, lo, rate_mps2) <= t_target:
+        return lo
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if arrival_if_changing_now(t, x, speed_mps, x_target, mid, rate_mps2) > t_target:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def gap_needed_at(t_leader: float, k: int, plan: PlanInUse, margin_s: float) -> float:
+    """The earliest F may pass MP for k vehicles behind a leader passing at t_leader (7)."""
+    return t_leader + (k + 1) * plan.h_c_s + margin_s
+
+
 def speed_change_margin_m(v_o_mps: float, v_c_mps: float, rate_mps2: float) -> float:
     """How much earlier F reaches MP on a ramp of ``rate`` than on (17)'s step change: the
     extra distance upstream of SC that an appointed F needs to still arrive at t_F."""
@@ -122,6 +207,13 @@ def first_upstream(
 ) -> tuple[str, float] | None:
     """The first candidate (downstream first) at or upstream of ``limit_x``."""
     return next(((v, x) for v, x in candidates if x <= limit_x), None)
+
+
+def upstream_candidates(
+    candidates: Sequence[tuple[str, float]], limit_x: float, k: int
+) -> list[tuple[str, float]]:
+    """The first k candidates (downstream first) at or upstream of ``limit_x``."""
+    return [(v, x) for v, x in candidates if x <= limit_x][:k]
 
 
 @dataclass(frozen=True)
@@ -209,9 +301,8 @@ def release_is_due(
     dt: float,
 ) -> bool:
     """Release when the head, launched now from rest, is just in time for its slot."""
-    run_up_s = (mp_x - x_head) / plan.v_c_mps + plan.v_c_mps / (2 * a_launch_mps2)
     t_first_due = t_f_pred - n_planned * plan.h_c_s
-    return t + dt / 2 >= t_first_due - run_up_s
+    return t + dt / 2 >= t_first_due - run_up_s(x_head, mp_x, plan.v_c_mps, a_launch_mps2)
 
 
 def release_size(gap_s: float, h_c_s: float, n_planned: int) -> int:

@@ -54,6 +54,8 @@ class CycleRunner:
         x_f = site.mainline_x(f_state.edge, f_state.pos_m)
         self._note_crossings(c, t, states, x_f)
         t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
+        if self.strategy.appointment.adapts_facilitating:
+            t_f_pred = self._adapt_facilitating(c, t, x_f, f_state, t_f_pred, states)
         nxt = self._handlers[c.phase](c, t, t_f_pred, states)
         if isinstance(nxt, Ending):
             return self.end(c, nxt, t)
@@ -82,7 +84,7 @@ class CycleRunner:
         """Brake F when braking now meets t_F, then track the reference; returns F's ETA."""
         v_c, rate = c.plan.v_c_mps, self.cfg.speed_change_rate_mps2
         if c.f_ref is None:
-            t_target = c.appointment.t_f_target
+            t_target = c.t_f_target
             if not dec.facilitating_brakes_now(
                 t, x_f, st.speed_mps, t_target, c.plan, mp_x=site.MP_X, rate_mps2=rate, dt=self.dt
             ):
@@ -96,6 +98,31 @@ class CycleRunner:
             return c.t_f_mp
         lag_s = (c.f_ref.x(t) - x_f) / v_c
         return c.f_ref.time_at(site.MP_X) + max(lag_s, 0.0)
+
+    def _adapt_facilitating(
+        self, c: Cycle, t: float, x_f: float, st: VehicleState, t_f_pred: float, states: States
+    ) -> float:
+        """Slow F further (within comfort) when L, as it drives now, would leave too short a
+        gap; returns F's new ETA."""
+        l_state = states.get(c.leader) if c.leader else None
+        if l_state is None or not math.isnan(c.t_f_mp):
+            return t_f_pred
+        x_l = site.mainline_x(l_state.edge, l_state.pos_m)
+        if x_l is None or x_l >= site.MP_X:
+            return t_f_pred
+        k = c.n_planned if c.phase is Phase.FACILITATING else c.n_released
+        t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.MP_X)
+        need = dec.gap_needed_at(t_l, k, c.plan, self.cfg.appointment_margin_s)
+        if t_f_pred >= need - dec.ADAPT_DEADBAND_S:
+            return t_f_pred
+        c.f_adaptations += 1
+        if c.f_ref is None:  # not braking yet: brake earlier
+            c.t_f_target = need
+            return need
+        rate = self.cfg.speed_change_rate_mps2
+        v_new = dec.speed_to_arrive(t, x_f, st.speed_mps, site.MP_X, need, c.plan.v_c_mps, rate)
+        c.f_ref = speed_change(t, x_f, st.speed_mps, v_new, rate)
+        return c.f_ref.time_at(site.MP_X)
 
     # -- FACILITATING: wait for the release time, then size and launch the platoon ---------
     def _facilitating(self, c: Cycle, t: float, t_f_pred: float, states: States):
@@ -124,8 +151,36 @@ class CycleRunner:
         for k, (veh, st, due) in enumerate(
             zip(c.queue[:k_rel], states_now[:k_rel], dues, strict=True)
         ):
-            self._launch(c, k, veh, st, due)
+            if c.pending or (
+                policy.launch_when_stopped
+                and veh not in self.ramp.registered
+                and st.speed_mps >= dec.QUEUE_SPEED_MPS
+            ):
+                c.pending.append((k, veh, due))  # still coming: it launches when it stops
+            else:
+                self._launch(c, t, k, veh, st, due)
         return Phase.RELEASED
+
+    def _launch_pending(self, c: Cycle, t: float, shift_s: float) -> None:
+        """Launch the next members that have come to rest; a member whose launch time has
+        passed before it stopped waits for the next cycle, with every one behind it."""
+        while c.pending:
+            k, veh, due = c.pending[0]
+            st = self.sim.state(veh)
+            if st is None or st.edge != site.RAMP_EDGE:
+                break
+            x = site.mainline_x(st.edge, st.pos_m)
+            if st.speed_mps < dec.QUEUE_SPEED_MPS:
+                c.pending.pop(0)
+                self._launch(c, t, k, veh, st, due)
+                continue
+            run_up = dec.run_up_s(x, site.MP_X, c.plan.v_c_mps, self.a_launch)
+            if t - shift_s <= due - run_up + dec.LATE_LAUNCH_S:
+                return  # still coming, still in time
+            break
+        c.deferred += len(c.pending)
+        c.n_released -= len(c.pending)
+        c.pending.clear()
 
     def _leader_eta(self, c: Cycle, t: float, states: States) -> float:
         """When L passes (or passed) MP; -inf without a leader."""
@@ -137,14 +192,16 @@ class CycleRunner:
                 t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.MP_X)
         return -math.inf if math.isnan(t_l) else t_l
 
-    def _launch(self, c: Cycle, k: int, veh: str, st: VehicleState, due: float) -> None:
+    def _launch(self, c: Cycle, t: float, k: int, veh: str, st: VehicleState, due: float) -> None:
         # a member still moving up in the queue is held from now and launches where it stops
         x = site.mainline_x(st.edge, st.pos_m)
         x0 = dec.launch_position(x, st.speed_mps, self.cfg.stop_decel_mps2)
         t_reg = self.ramp.registered.pop(veh, math.nan)
         self.ramp.released.add(veh)
         ref = launch_to_arrive(x0, site.MP_X, due, c.plan.v_c_mps, self.a_launch)
-        m = Member(veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg)
+        m = Member(
+            veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg, t_launched=t
+        )
         m.accel_before = self.commands.launch(veh)
         c.members.append(m)
 
@@ -175,7 +232,9 @@ class CycleRunner:
                 v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
                 v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
                 self.commands.steer(m.veh, v)
-        if all(m.settled for m in c.members) and not math.isnan(c.t_f_mp):
+        if c.pending:  # after the members: a member launched now is watched from next step
+            self._launch_pending(c, t, shift)
+        if not c.pending and all(m.settled for m in c.members) and not math.isnan(c.t_f_mp):
             # done once F has passed MP too: F keeps the slot and the gap is measured
             ok = all(m.in_gap for m in c.members)
             return Ending(Outcome.COMPLETED if ok else Outcome.PARTIAL)

@@ -107,6 +107,7 @@ class Member:
     ref: Trajectory
     t_due_mp: float
     t_registered: float = math.nan  # when it joined the queue at the WP
+    t_launched: float = math.nan  # when it was taken onto its trajectory
     merged: bool = False
     failed: bool = False
     t_merge: float = math.nan
@@ -147,7 +148,13 @@ class Cycle:
     plan: PlanInUse  # the plan this cycle runs with, kept even if the planner moves on
     lc_mode_before: int
     banned: dict[str, tuple[str, ...]]
-    queue: tuple[str, ...]  # the registered vehicles to release, head first
+    queue: tuple[str, ...]  # the vehicles to release, head first
+    t_due: float = math.nan  # since when the request was due, waiting for an F that qualifies
+    t_f_target: float = math.nan  # when F is to pass MP now (moves later if F adapts)
+    f_adaptations: int = 0  # how often F was slowed further for a leader behind prediction
+    # members not yet at rest at the release: (k, vehicle, due at MP), head first
+    pending: list[tuple[int, str, float]] = field(default_factory=list)
+    deferred: int = 0  # members whose launch time passed before they stopped: next cycle
     phase: Phase = Phase.FACILITATING
     f_ref: Trajectory | None = None
     t_brake: float = math.nan

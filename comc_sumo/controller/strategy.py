@@ -33,16 +33,34 @@ class RequestPolicy(Protocol):
         """How many queued vehicles to request a cycle for now; None: not yet."""
         ...
 
+    def joining(
+        self,
+        t: float,
+        n_queued: int,
+        tail_x: float,
+        approaching: Sequence[tuple[float, float]],
+        plan: PlanInUse,
+        cfg: ControllerConfig,
+        a_launch_mps2: float,
+        mp_x: float,
+    ) -> int:
+        """How many vehicles still approaching the queue (x, speed; head first) a request
+        may count on besides the queued ones."""
+        ...
+
 
 class AppointmentRule(Protocol):
-    def candidate(
+    adapts_facilitating: bool  # F slows further when its leader falls behind the prediction
+
+    def candidates(
         self,
         candidates: Sequence[tuple[str, float]],
         plan: PlanInUse,
         v_o_mps: float,
         cfg: ControllerConfig,
-    ) -> tuple[str, float] | None:
-        """Which outer-lane CAV (id, x) to consider as F, of those near SC (downstream first)."""
+    ) -> list[tuple[str, float]]:
+        """Which outer-lane CAVs (id, x) to try as F, in order, of those near SC
+        (downstream first)."""
         ...
 
     def appoint(
@@ -62,6 +80,10 @@ class AppointmentRule(Protocol):
 
 
 class ReleasePolicy(Protocol):
+    # a member not yet at rest at the release launches when it stops (or waits for the
+    # next cycle if its time has passed); False: every member launches at the release
+    launch_when_stopped: bool
+
     def is_due(
         self,
         t: float,
@@ -87,16 +109,44 @@ class PaperRequest:
             queued, plan.n, waited_s, plan.lam_vps, cfg.max_wait_factor, demand_over, blocked
         )
 
+    def joining(self, t, n_queued, tail_x, approaching, plan, cfg, a_launch_mps2, mp_x):
+        return 0  # only vehicles at rest behind the WP count
+
+
+class PredictiveRequest(PaperRequest):
+    """As the paper's, but vehicles still approaching count when they are predicted at rest
+    in their slot before their launch (``decisions.joining_in_time``)."""
+
+    def joining(self, t, n_queued, tail_x, approaching, plan, cfg, a_launch_mps2, mp_x):
+        return decisions.joining_in_time(
+            t,
+            n_queued,
+            tail_x,
+            approaching,
+            plan,
+            mp_x=mp_x,
+            a_launch_mps2=a_launch_mps2,
+            spacing_m=cfg.queue_spacing_m,
+            decel_mps2=cfg.stop_decel_mps2,
+        )
+
 
 class PaperAppointment:
     """The first outer-lane CAV upstream of SC with room for a comfortable speed change,
     if its leader leaves the gap the plan assumes (7)."""
 
-    def candidate(self, candidates, plan, v_o_mps, cfg):
+    adapts_facilitating = False
+
+    def candidates(self, candidates, plan, v_o_mps, cfg):
+        pick = decisions.first_upstream(candidates, self._limit_x(plan, v_o_mps, cfg))
+        return [pick] if pick is not None else []
+
+    @staticmethod
+    def _limit_x(plan, v_o_mps, cfg) -> float:
         margin_m = decisions.speed_change_margin_m(
             v_o_mps, plan.v_c_mps, cfg.speed_change_rate_mps2
         )
-        return decisions.first_upstream(candidates, plan.sc_x - margin_m)
+        return plan.sc_x - margin_m
 
     def appoint(self, t, n, f, x_f, v_f, leader, plan, mp_x, cfg):
         return decisions.appoint(
@@ -113,9 +163,22 @@ class PaperAppointment:
         )
 
 
+class FlexibleAppointment(PaperAppointment):
+    """Of the first ``cfg.flexible_candidates`` outer-lane CAVs upstream of SC, the first whose
+    leader leaves the gap; F then slows further if its leader falls behind the prediction."""
+
+    adapts_facilitating = True
+
+    def candidates(self, candidates, plan, v_o_mps, cfg):
+        limit_x = self._limit_x(plan, v_o_mps, cfg)
+        return decisions.upstream_candidates(candidates, limit_x, cfg.flexible_candidates)
+
+
 class PaperRelease:
     """Release when the head is just in time, as many as the predicted gap holds, one h_C
     apart and the last one h_C ahead of F."""
+
+    launch_when_stopped = False
 
     def is_due(self, t, t_f_pred, n_planned, x_head, plan, mp_x, a_launch_mps2, dt):
         return decisions.release_is_due(
@@ -129,6 +192,12 @@ class PaperRelease:
         return decisions.due_times(t_f_pred, k_rel, plan.h_c_s)
 
 
+class PendingRelease(PaperRelease):
+    """The paper's release; a member still approaching launches when it comes to rest."""
+
+    launch_when_stopped = True
+
+
 @dataclass(frozen=True)
 class Strategy:
     name: str
@@ -139,6 +208,9 @@ class Strategy:
 
 STRATEGIES: dict[str, Strategy] = {
     "paper": Strategy("paper", PaperRequest(), PaperAppointment(), PaperRelease()),
+    "predictive": Strategy(
+        "predictive", PredictiveRequest(), FlexibleAppointment(), PendingRelease()
+    ),
 }
 DEFAULT_STRATEGY = "paper"
 
