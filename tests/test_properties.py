@@ -72,11 +72,11 @@ def test_any_scenario_file_loads_or_is_refused_in_one_line(tmp_path, text):
 
 FLAGS = st.sampled_from(
     ["--scenario", "--cases", "--seeds", "--seed-list", "--duration", "--step-length", "--drain",
-     "--workers", "--plan", "--strategy", "--penetration", "--rho", "--bogus", "--force"]
+     "--workers", "--plan", "--controller", "--penetration", "--rho", "--bogus", "--force"]
 )  # fmt: skip
 WORDS = st.sampled_from(
     ["1A", "2C", "all", "base", "comc", ",", "base,comc", "0", "-1", "0.5", "60", "1e9", "nan",
-     "3,3", "adaptive", "paper", "x", "../..", "2C,2C", ""]
+     "3,3", "adaptive", "paper", "predictive", "paper,predictive", "x", "../..", "2C,2C", ""]
 )  # fmt: skip
 
 
@@ -95,5 +95,6 @@ def test_any_command_line_ends_in_a_result_or_one_line(tmp_path, capsys, no_simu
     err = capsys.readouterr().err
     assert code in (0, 1, 2)
     assert "Traceback" not in err
-    if code == 2:
-        assert len(err.strip().splitlines()) == 1, err
+    if code == 2:  # one line for the problem; warnings about allowed choices may precede it
+        lines = [ln for ln in err.strip().splitlines() if not ln.startswith("warning:")]
+        assert len(lines) == 1, err
