@@ -169,9 +169,7 @@ def _cases(args) -> list[Case]:
     strategies = [c.strip() for c in args.controller.split(",") if c.strip()]
     for name in strategies or [args.controller]:
         if name not in STRATEGIES:
-            raise UsageError(
-                f"--controller {name!r}: give one or more of {', '.join(STRATEGIES)}"
-            )
+            raise UsageError(f"--controller {name!r}: give one or more of {', '.join(STRATEGIES)}")
     cases = [
         Case.named(k, args.plan, name)
         for k in kinds

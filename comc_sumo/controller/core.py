@@ -17,6 +17,7 @@ import pandas as pd
 
 from comc_sumo import site
 from comc_sumo.controller import decisions as dec
+from comc_sumo.controller.activation import make_activation
 from comc_sumo.controller.commands import Commands, ban_lanes
 from comc_sumo.controller.planner import make_planner
 from comc_sumo.controller.recorder import (
@@ -74,6 +75,10 @@ class ControllerConfig:
     announce_range_m: float = math.inf
     queue_spacing_m: float = VehicleType().length_m + VehicleType().min_gap_m
     flexible_candidates: int = 4  # how many F candidates the flexible appointment tries
+    activation_window_s: float = 300.0  # where-pays: measured over the last 5 min
+    # where-pays: on when the merge area costs this share more than the plan's CoMC, off
+    # once the inflow has fallen by this share
+    activation_band: float = 0.1
     strategy: str = DEFAULT_STRATEGY  # the policies (controller.strategy.STRATEGIES)
     plan_mode: str = "fixed"  # or "adaptive": re-solved online (planner.AdaptivePlanner)
     estimate_window_s: float = 600.0
@@ -118,6 +123,20 @@ class CoMCController:
             min_rho=cfg.min_rho,
         )
         self.commands = Commands(sim, params, cfg.lc_assertive)
+        self.activation = make_activation(
+            self.strategy.activation,
+            plan,
+            params.v_o_mps,
+            **(
+                {
+                    "window_s": cfg.activation_window_s,
+                    "band": cfg.activation_band,
+                    "max_clear_s": cfg.max_hold_s,
+                }
+                if self.strategy.activation != "always"
+                else {}
+            ),
+        )
         self.recorder = Recorder()
         self.counters = Counters()
         self.cycle: Cycle | None = None
@@ -128,6 +147,7 @@ class CoMCController:
         )
         self._next_queue_check = 0.0
         self._approaching: Queue = []  # CAVs moving up behind the queue, head first
+        self._t_end = math.nan  # set by close()
         self._head_since: tuple[str, float] | None = None  # queue head, first seen when
         self._ready_since: tuple[str, float] | None = None  # head, since when a cycle is due
 
@@ -139,6 +159,7 @@ class CoMCController:
     def step(self) -> None:
         t = self.sim.time_s
         self.planner.observe_step(t, self.sim)
+        self.activation.observe_step(t, self.sim)
         self._admit()
         if t + dec.TIME_EPS_S >= self._next_queue_check:
             # registration runs during cycles too, so a queue that moves up after a release
@@ -146,7 +167,11 @@ class CoMCController:
             self._next_queue_check = t + self.cfg.queue_check_every_s
             queue, blocked = self._queue()
             if self.cycle is None:
-                self._maybe_request(t, queue, blocked)
+                if self.activation.update(t, self.sim):
+                    if self.activation.ready(t, self.sim, self.active.v_c_mps):
+                        self._maybe_request(t, queue, blocked)
+                else:
+                    self._stand_down()
             else:
                 self.planner.observe_cycle(self.cycle, self.sim)
         if self.cycle is not None and not self.runner.advance(self.cycle, t, self.sim.watched()):
@@ -154,6 +179,7 @@ class CoMCController:
 
     def close(self) -> None:
         """End of run: an unfinished cycle ends cleanly, logged as aborted."""
+        self._t_end = self.sim.time_s
         if self.cycle is not None:
             ending = Ending(Outcome.ABORTED, Abort.END_OF_RUN.value)
             self.runner.end(self.cycle, ending, self.sim.time_s)
@@ -168,6 +194,8 @@ class CoMCController:
             elif self.sim.depart_edge(veh) == site.RAMP_EDGE:
                 if self.counters.flushed:
                     self.counters.flushed += 1  # the controller has stood down: drive on
+                elif not self.activation.on:
+                    self.ramp.released.add(veh)  # CoMC is off: it merges by itself
                 else:
                     self.commands.queue_at_wp(veh, self.cfg.wp_pos_m)
 
@@ -253,10 +281,14 @@ class CoMCController:
     def _flush(self, queue: Queue) -> None:
         """After the demand no mainline vehicle is left to facilitate: the waiting ramp
         vehicles drive on by themselves, and later ones are no longer stopped."""
+        self._stand_down()
+        self.counters.flushed = max(1, len(queue))
+
+    def _stand_down(self) -> None:
+        """Every ramp CAV still held at or towards the WP drives on by itself."""
         for veh in self.sim.lane_vehicles(RAMP_LANE):
             if veh not in self.ramp.human and veh not in self.ramp.released:
                 self._let_go(veh)
-        self.counters.flushed = max(1, len(queue))
 
     def _candidates(self) -> list[tuple[str, float]]:
         """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
@@ -343,7 +375,9 @@ class CoMCController:
         return self.recorder.trace_table()
 
     def plan_table(self) -> pd.DataFrame:
-        return pd.DataFrame(self.planner.log)
+        """The planner's changes and the activation's switches, in time order."""
+        rows = sorted(self.planner.log + self.activation.log, key=lambda r: r["time_s"])
+        return pd.DataFrame(rows)
 
     def summary(self) -> dict:
         self.counters.humans_seen = len(self.ramp.human)
@@ -357,4 +391,5 @@ class CoMCController:
             "plan_mode": self.planner.mode,
             "plan_changes": sum(r["action"] == "changed" for r in log),
             "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
+            **self.activation.summary(self._t_end),
         }

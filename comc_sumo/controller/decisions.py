@@ -196,6 +196,32 @@ def gap_needed_at(t_leader: float, k: int, plan: PlanInUse, margin_s: float) -> 
     return t_leader + (k + 1) * plan.h_c_s + margin_s
 
 
+def merge_area_delay_cost(
+    inflow_vph: float, length_m: float, speed_mps: float, v_o_mps: float
+) -> float:
+    """Delay the merge area costs the traffic (veh s / h): every vehicle of the inflow crosses
+    the stretch at the measured space-mean speed instead of v_O."""
+    return inflow_vph * length_m * (1 / max(speed_mps, MIN_SPEED_MPS) - 1 / v_o_mps)
+
+
+def activation_next(
+    on: bool,
+    merge_cost_s_per_h: float | None,
+    plan_cost_s_per_h: float,
+    inflow_vph: float,
+    inflow_at_on_vph: float,
+    band: float,
+) -> bool:
+    """Whether CoMC runs from now: off, it switches on when the merge area costs more than
+    the plan predicts CoMC costs (eqs. 2-4) by the share ``band``; on, it stays on until the
+    inflow has dropped by ``band`` from the inflow that switched it on (the hysteresis)."""
+    if not on:
+        return (
+            merge_cost_s_per_h is not None and merge_cost_s_per_h > (1 + band) * plan_cost_s_per_h
+        )
+    return inflow_vph >= (1 - band) * inflow_at_on_vph
+
+
 def speed_change_margin_m(v_o_mps: float, v_c_mps: float, rate_mps2: float) -> float:
     """How much earlier F reaches MP on a ramp of ``rate`` than on (17)'s step change: the
     extra distance upstream of SC that an appointed F needs to still arrive at t_F."""

@@ -204,12 +204,17 @@ class Strategy:
     request: RequestPolicy
     appointment: AppointmentRule
     release: ReleasePolicy
+    activation: str = "always"  # or "where-pays" (controller.activation)
 
 
 STRATEGIES: dict[str, Strategy] = {
     "paper": Strategy("paper", PaperRequest(), PaperAppointment(), PaperRelease()),
     "predictive": Strategy(
         "predictive", PredictiveRequest(), FlexibleAppointment(), PendingRelease()
+    ),
+    # predictive, run only while the measured merge area costs more than CoMC would
+    "where-pays": Strategy(
+        "where-pays", PredictiveRequest(), FlexibleAppointment(), PendingRelease(), "where-pays"
     ),
 }
 DEFAULT_STRATEGY = "paper"

@@ -1,0 +1,211 @@
+"""Where CoMC pays: base and CoMC strategies over a grid of demands, and the map of the change.
+
+``python -m comc_sumo.grid --q-m 1600:2300:100 --q-r 200:600:200 --controller paper,where-pays
+--seeds 2 --duration 3600 --out runs/grid`` runs, for every demand cell with a feasible plan,
+the base case and each strategy on the same arrivals (one batch, folders reused like any
+batch), then writes ``grid.csv`` (all-vehicle delay per cell and case, change against base)
+and ``grid.png`` (one map per strategy, the study's six demands marked).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from comc_sumo import layout
+from comc_sumo.batch import exclusive, run_batch
+from comc_sumo.cases import BASE, Case
+from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.controller import STRATEGIES
+from comc_sumo.errors import ComcError
+from comc_sumo.experiment import DEFAULT_LANECHANGE_DURATION_S, RunSpec
+from comc_sumo.scenario import Scenario, load_scenario, parse_scenario
+from comc_sumo.single_run import comc_plan
+
+STUDY = ("1A", "1B", "1C", "2A", "2B", "2C")
+GRID_FILE, GRID_FIGURE = "grid.csv", "grid.png"
+
+
+def flow_values(text: str, flag: str) -> list[float]:
+    """``lo:hi:step`` (inclusive) or ``a,b,c``, in veh/h, each in (0, 6000]."""
+    try:
+        if ":" in text:
+            lo, hi, step = (float(v) for v in text.split(":"))
+            if step <= 0 or hi < lo:
+                raise ValueError
+            values = [float(v) for v in np.round(np.arange(lo, hi + step / 2, step), 6)]
+        else:
+            values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"{flag} {text!r}: give lo:hi:step or a comma list of veh/h") from None
+    if not values or any(not (0 < v <= 6000) for v in values):
+        raise UsageError(f"{flag} {text!r}: every flow must be in (0, 6000] veh/h")
+    return values
+
+
+def cell_scenario(q_m: float, q_r: float, duration_s: float) -> Scenario:
+    return parse_scenario(
+        {
+            "name": f"grid-qm{q_m:g}-qr{q_r:g}",
+            "description": f"demand grid cell: {q_m:g} veh/h/lane upstream, {q_r:g} veh/h ramp",
+            "duration_s": duration_s,
+            "demand": {"q_m_vph_per_lane": q_m, "q_r_vph": q_r},
+        }
+    )
+
+
+def feasible_cells(
+    q_ms: Sequence[float], q_rs: Sequence[float], duration_s: float
+) -> tuple[list[Scenario], list[tuple[float, float, str]]]:
+    """The cells with a CoMC plan the site can run, and the others with the reason."""
+    cells, skipped = [], []
+    for q_m in q_ms:
+        for q_r in q_rs:
+            s = cell_scenario(q_m, q_r, duration_s)
+            try:
+                comc_plan(s)
+            except ComcError as exc:
+                skipped.append((q_m, q_r, str(exc)))
+                continue
+            cells.append(s)
+    return cells, skipped
+
+
+def grid_table(summaries: Sequence[dict]) -> pd.DataFrame:
+    """Mean all-vehicle delay per cell and case over valid runs, and the change against base."""
+    runs = pd.DataFrame(summaries)
+    runs = runs[runs.get("valid", True).astype(bool)]
+    q = runs["scenario"].str.extract(r"grid-qm([\d.]+)-qr([\d.]+)").astype(float)
+    runs = runs.assign(q_m_vph_per_lane=q[0], q_r_vph=q[1])
+    key = ["q_m_vph_per_lane", "q_r_vph"]
+    agg = runs.groupby([*key, "case"]).agg(
+        seeds=("seed", "count"),
+        all_delay_s=("all_delay_s", "mean"),
+        ramp_delay_s=("ramp_delay_s", "mean"),
+        mainline_delay_s=("mainline_delay_s", "mean"),
+    )
+    agg = agg.reset_index()
+    base = agg[agg["case"] == BASE.label].set_index(key)["all_delay_s"].rename("base_delay_s")
+    agg = agg.join(base, on=key)
+    agg["change_pct"] = 100 * (agg["all_delay_s"] - agg["base_delay_s"]) / agg["base_delay_s"]
+    return agg.sort_values([*key, "case"]).reset_index(drop=True)
+
+
+def study_demands() -> dict[str, tuple[float, float]]:
+    out = {}
+    for name in STUDY:
+        s = load_scenario(name)
+        out[name] = (s.q_m_vph_per_lane, s.q_r_vph)
+    return out
+
+
+def grid_figure(table: pd.DataFrame, title: str):
+    """One map per CoMC case: change of all-vehicle delay against base, the study marked."""
+    from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.figure import Figure
+
+    cases = [c for c in table["case"].unique() if c != BASE.label]
+    q_ms = sorted(table["q_m_vph_per_lane"].unique())
+    q_rs = sorted(table["q_r_vph"].unique())
+    fig = Figure(figsize=(4.2 * max(1, len(cases)), 3.8), layout="constrained")
+    axes = fig.subplots(1, max(1, len(cases)), squeeze=False)[0]
+    norm = TwoSlopeNorm(vmin=-100.0, vcenter=0.0, vmax=100.0)
+    marks = study_demands()
+    for ax, case in zip(axes, cases, strict=False):
+        cell = table[table["case"] == case].set_index(["q_r_vph", "q_m_vph_per_lane"])
+        z = np.full((len(q_rs), len(q_ms)), np.nan)
+        for i, q_r in enumerate(q_rs):
+            for j, q_m in enumerate(q_ms):
+                if (q_r, q_m) in cell.index:
+                    z[i, j] = cell.loc[(q_r, q_m), "change_pct"]
+                    ax.text(j, i, f"{z[i, j]:+.0f}", ha="center", va="center", fontsize=7)
+        im = ax.imshow(z, origin="lower", cmap="RdBu_r", norm=norm, aspect="auto")
+        for name, (q_m, q_r) in marks.items():
+            if q_m in q_ms and q_r in q_rs:
+                ax.text(q_ms.index(q_m), q_rs.index(q_r) + 0.3, name, ha="center", fontsize=7,
+                        weight="bold")  # fmt: skip
+        ax.set_xticks(range(len(q_ms)), [f"{v:g}" for v in q_ms], rotation=90, fontsize=7)
+        ax.set_yticks(range(len(q_rs)), [f"{v:g}" for v in q_rs], fontsize=7)
+        ax.set_xlabel("q_m [veh/h/lane]")
+        ax.set_ylabel("q_r [veh/h]")
+        ax.set_title(f"{case}: all-vehicle delay vs base [%]", fontsize=9)
+    fig.colorbar(im, ax=axes, shrink=0.8)
+    fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def build_parser() -> OneLineParser:
+    names = ",".join(STRATEGIES)
+    p = OneLineParser(
+        prog="python -m comc_sumo.grid",
+        description="Base and CoMC strategies over a grid of demands: where CoMC pays.",
+    )
+    p.add_argument("--q-m", default="1600:2300:100", help="upstream flows, veh/h/lane")
+    p.add_argument("--q-r", default="200:600:200", help="ramp flows, veh/h")
+    p.add_argument("--controller", default="paper", metavar=f"{{{names}}}[,...]")
+    p.add_argument("--seeds", type=int, default=2, help="seeds 1..N per cell and case")
+    p.add_argument("--duration", type=float, default=3600.0, help="demand seconds per run")
+    p.add_argument(
+        "--lanechange-duration",
+        type=float,
+        default=DEFAULT_LANECHANGE_DURATION_S,
+        help="seconds a lane change takes (0: instantaneous)",
+    )
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--out", type=Path, default=Path(layout.DEFAULT_OUT) / "grid")
+    return p
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    strategies = [c.strip() for c in args.controller.split(",") if c.strip()]
+    bad = [s for s in strategies if s not in STRATEGIES] or ([] if strategies else ["(none)"])
+    if bad:
+        raise UsageError(f"--controller {bad[0]!r}: give one or more of {', '.join(STRATEGIES)}")
+    if args.seeds < 1 or args.workers < 1:
+        raise UsageError("--seeds and --workers must be >= 1")
+    q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
+    cells, skipped = feasible_cells(q_ms, q_rs, args.duration)
+    for q_m, q_r, why in skipped:
+        print(f"skipped q_m {q_m:g}, q_r {q_r:g}: {why}", file=sys.stderr)
+    if not cells:
+        raise UsageError("no cell of the grid has a feasible CoMC plan: lower --q-m or --q-r")
+    cases = [BASE] + [Case.named("comc", strategy=s) for s in strategies]
+    specs = [
+        RunSpec(s, c, k, args.duration, lanechange_duration_s=args.lanechange_duration)
+        for s in cells
+        for c in cases
+        for k in range(1, args.seeds + 1)
+    ]
+    with exclusive(args.out):
+        batch = run_batch(specs, args.out, workers=args.workers)
+        if not batch.summaries:
+            raise ComcError("no run finished (see the logs named above)")
+        table = grid_table(batch.summaries)
+        table.to_csv(args.out / GRID_FILE, index=False)
+        title = (
+            f"{args.seeds} seed(s) x {args.duration:g} s, lane changes "
+            f"{args.lanechange_duration:g} s, {len(cells)} feasible cells"
+        )
+        grid_figure(table, title).savefig(args.out / GRID_FIGURE, dpi=130)
+    print(f"wrote {args.out / GRID_FILE} and {args.out / GRID_FIGURE}")
+    if batch.failed:
+        print(f"{len(batch.failed)} run(s) failed; re-running the same command redoes them",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0 if not math.isnan(table["all_delay_s"].sum()) else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout, force=True)
+    return run_main("python -m comc_sumo.grid", _main, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,259 @@
+"""The strategies beside the paper's, on hand-made states: pure rules and a fake simulator."""
+
+import pytest
+
+from comc_sumo import site
+from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.controller import decisions as dec
+from comc_sumo.controller.activation import STRETCH_FROM_X, WherePays
+from comc_sumo.controller.state import Phase, PlanInUse
+from comc_sumo.params import ModelParams
+from comc_sumo.scenario import load_scenario
+from comc_sumo.trajectory import arrival_if_changing_now
+from tests.fakes import FakeSimulator
+
+PARAMS = ModelParams()
+PLAN_2C = load_scenario("2C").plan()
+P = PlanInUse.of(PLAN_2C, PARAMS, site.MP_X)
+CFG = ControllerConfig(demand_end_s=7200.0)
+WP = CFG.wp_pos_m
+WP_X = site.mainline_x(site.RAMP_EDGE, WP)
+SLOT_M = CFG.queue_spacing_m
+A_LAUNCH = CFG.launch_accel_fraction * PARAMS.a_max_mps2
+
+
+# -- predicting who joins the queue in time ----------------------------------------------------
+
+
+def test_time_to_rest_cruises_then_brakes():
+    # 100 m at 10 m/s, braking at 2 m/s^2 takes the last 25 m: 7.5 s + 5 s
+    assert dec.time_to_rest(0.0, 0.0, 10.0, 100.0, 2.0) == pytest.approx(12.5)
+    assert dec.time_to_rest(0.0, 0.0, 10.0, 20.0, 2.0) == pytest.approx(4.0)  # brakes at once
+    assert dec.time_to_rest(3.0, 0.0, 0.5, 2.0, 2.0) == pytest.approx(5.0)  # crawls at 1 m/s
+    assert dec.time_to_rest(3.0, 10.0, 5.0, 2.0, 2.0) == 3.0  # already past: at rest now
+
+
+def _joining(approaching, n_queued=13, t=0.0):
+    tail_x = WP_X - (n_queued - 1) * SLOT_M
+    return dec.joining_in_time(
+        t, n_queued, tail_x, approaching, P, mp_x=site.MP_X, a_launch_mps2=A_LAUNCH,
+        spacing_m=SLOT_M, decel_mps2=CFG.stop_decel_mps2,
+    )  # fmt: skip
+
+
+def test_a_vehicle_counts_when_it_is_at_rest_before_its_launch():
+    tail_x = WP_X - 12 * SLOT_M
+    slot_x = tail_x - SLOT_M
+    t_f = P.d_m / P.v_c_mps
+    launch = t_f - P.h_c_s - dec.run_up_s(slot_x, site.MP_X, P.v_c_mps, A_LAUNCH)
+    v = 16.0
+
+    def x_arriving_at(t_rest):  # where a vehicle at speed v is that comes to rest at t_rest
+        brake_m, brake_s = v * v / (2 * CFG.stop_decel_mps2), v / CFG.stop_decel_mps2
+        return slot_x - brake_m - (t_rest - brake_s) * v
+
+    margin = dec.ARRIVAL_MARGIN_S
+    assert _joining([(x_arriving_at(launch - margin - 0.1), v)]) == 1
+    assert _joining([(x_arriving_at(launch - margin + 0.1), v)]) == 0
+
+
+def test_joining_never_goes_beyond_n_and_stops_at_the_first_late_vehicle():
+    near = [(WP_X - 14 * SLOT_M, 0.5), (WP_X - 15 * SLOT_M, 0.5)]
+    assert _joining(near, n_queued=13) == 1  # 13 + 1 = n = 14
+    late_first = [(WP_X - 600.0, 16.0), (WP_X - 14 * SLOT_M, 0.5)]
+    assert _joining(late_first, n_queued=10) == 0
+
+
+# -- the predictive controller over a fake simulator ---------------------------------------------
+
+
+def controller(strategy, sim, **cfg):
+    return CoMCController(
+        sim, PLAN_2C, PARAMS, ControllerConfig(demand_end_s=7200.0, strategy=strategy, **cfg)
+    )
+
+
+def queue_with_one_coming(strategy, t=10.0, coming_speed=0.5):
+    """13 CAVs at rest at the WP, a 14th just behind them still moving, one free F."""
+    sim = FakeSimulator(t)
+    for k in range(13):
+        sim.put_ramp(f"r{k}", WP - k * SLOT_M)
+    sim.put_ramp("r13", WP - 13 * SLOT_M - 3.0, coming_speed)
+    sim.put_mainline("F", P.sc_x - 60.0, PARAMS.v_o_mps)
+    ctl = controller(strategy, sim)
+    ctl.step()
+    return ctl, sim
+
+
+def test_predictive_requests_for_a_member_still_coming_paper_waits():
+    paper, _ = queue_with_one_coming("paper", coming_speed=1.5)
+    assert paper.cycle is None
+    ctl, _ = queue_with_one_coming("predictive", coming_speed=1.5)
+    assert ctl.cycle is not None and ctl.cycle.n_planned == 14 and ctl.cycle.queue[-1] == "r13"
+
+
+def _to_release(ctl, sim):
+    c = ctl.cycle
+    run_up = dec.run_up_s(WP_X, site.MP_X, P.v_c_mps, ctl.a_launch)
+    sim.time_s = c.t_f_target - c.n_planned * P.h_c_s - run_up + 0.05
+    ctl.step()
+    return c
+
+
+def test_a_member_still_moving_at_the_release_launches_when_it_stops():
+    ctl, sim = queue_with_one_coming("predictive", coming_speed=1.5)
+    c = _to_release(ctl, sim)
+    assert c.phase is Phase.RELEASED and [p[1] for p in c.pending] == ["r13"]
+    assert ("cancel_stop", "r13") not in sim.commands
+    st = sim.vehicles["r13"]
+    sim.put_ramp("r13", st.pos_m + 1.0, 0.2)  # it has stopped
+    sim.time_s += 0.1
+    ctl.step()
+    assert not c.pending and c.members[-1].veh == "r13" and ("cancel_stop", "r13") in sim.commands
+
+
+def test_a_member_whose_launch_time_passed_waits_for_the_next_cycle():
+    ctl, sim = queue_with_one_coming("predictive", coming_speed=1.5)
+    c = _to_release(ctl, sim)
+    sim.time_s += 30.0  # still not at rest long after its launch time
+    for veh in c.queue[:13]:  # the others are on their way: keep them out of the picture
+        sim.put_ramp(veh, WP, 10.0)
+    ctl.step()
+    assert not c.pending and c.deferred == 1 and c.n_released == 13
+    assert "r13" not in {m.veh for m in c.members} and "r13" not in ctl.ramp.released
+
+
+def test_flexible_appointment_takes_the_next_candidate_whose_gap_holds():
+    plan = load_scenario("1A").plan()  # n = 4: a gap behind the first candidate holds them
+    p = PlanInUse.of(plan, PARAMS, site.MP_X)
+    sim = FakeSimulator(10.0)
+    for k in range(plan.n):
+        sim.put_ramp(f"r{k}", WP - k * SLOT_M)
+    x1, x2 = p.sc_x - 40.0, p.sc_x - 390.0
+    sim.put_mainline("F1", x1, PARAMS.v_o_mps)
+    sim.put_mainline("L1", x1 + 30.0, PARAMS.v_o_mps)  # F1's gap is far too short
+    sim.leaders["F1"] = ("L1", 30.0 - PARAMS.length_m)
+    sim.put_mainline("F2", x2, PARAMS.v_o_mps)
+    sim.leaders["F2"] = ("F1", x1 - x2 - PARAMS.length_m)
+    cfg = {"demand_end_s": 7200.0}
+    paper = CoMCController(sim, plan, PARAMS, ControllerConfig(**cfg))
+    paper.step()
+    assert paper.cycle is None
+    ctl = CoMCController(sim, plan, PARAMS, ControllerConfig(**cfg, strategy="predictive"))
+    ctl.step()
+    assert ctl.cycle is not None and ctl.cycle.facilitating == "F2" and ctl.cycle.leader == "F1"
+
+
+def test_f_slows_further_when_its_leader_falls_behind():
+    ctl, sim = queue_with_one_coming("predictive")
+    c = ctl.cycle
+    before = c.t_f_target
+    # L appears ahead of F, slower than F's plan allows for 14 vehicles
+    t = sim.time_s + 0.1
+    sim.time_s = t
+    x_l = site.MP_X - 100.0
+    sim.put_mainline("L", x_l, 2.0)
+    c.appointment = type(c.appointment)(**{**c.appointment.__dict__, "leader": "L"})
+    sim.watch("L")
+    ctl.step()
+    need = dec.gap_needed_at(t + 100.0 / 2.0, 14, P, CFG.appointment_margin_s)
+    assert c.f_adaptations == 1 and c.t_f_target == pytest.approx(need) and need > before
+
+
+def test_speed_to_arrive_meets_the_target_within_its_bounds():
+    t, x, v = 0.0, site.MP_X - 500.0, P.v_c_mps
+    for target in (25.0, 30.0):
+        v_new = dec.speed_to_arrive(t, x, v, site.MP_X, target, P.v_c_mps, 1.5)
+        assert arrival_if_changing_now(t, x, v, site.MP_X, v_new, 1.5) == pytest.approx(
+            target, abs=1e-6
+        )
+    floor = dec.speed_to_arrive(t, x, v, site.MP_X, 1e4, P.v_c_mps, 1.5)
+    assert floor == pytest.approx(dec.F_FLOOR_FRACTION * P.v_c_mps)
+
+
+# -- activation -----------------------------------------------------------------------------------
+
+
+def test_merge_area_cost_and_the_activation_hysteresis():
+    assert dec.merge_area_delay_cost(3600.0, 100.0, 10.0, 20.0) == pytest.approx(18000.0)
+    assert dec.activation_next(False, 2.0, 1.0, 4000.0, 0.0, 0.1)
+    assert not dec.activation_next(False, 0.5, 1.0, 4000.0, 0.0, 0.1)
+    assert not dec.activation_next(False, 1.05, 1.0, 4000.0, 0.0, 0.1)  # within the band
+    assert not dec.activation_next(False, None, 1.0, 4000.0, 0.0, 0.1)  # nothing measured yet
+    assert dec.activation_next(True, None, 1.0, 3700.0, 4000.0, 0.1)  # 7.5 % less: stays on
+    assert not dec.activation_next(True, None, 1.0, 3500.0, 4000.0, 0.1)  # 12.5 % less: off
+
+
+class CountingSim(FakeSimulator):
+    inflow_per_minute = 80  # 4800 veh/h over the three control loops
+
+    def loop_counts(self, loop_ids):
+        return [self.inflow_per_minute, 0, 0]
+
+
+def run_for(ctl, sim, seconds):
+    end = sim.time_s + seconds
+    while sim.time_s < end - 1e-9:
+        sim.time_s = round(sim.time_s + 0.5, 6)
+        ctl.step()
+
+
+def test_where_pays_switches_on_in_a_slow_merge_area_and_off_when_demand_drops():
+    sim = CountingSim(0.0)
+    for k in range(10):  # a slow merge area: 10 vehicles at 5 m/s
+        sim.put_mainline(f"m{k}", STRETCH_FROM_X + 20.0 * k + 1.0, 5.0)
+    ctl = controller("where-pays", sim)
+    act = ctl.activation
+    assert isinstance(act, WherePays) and not act.on
+    sim.new.append("early")
+    sim.put_ramp("early", 1.0, 16.0)
+    ctl.step()
+    assert "early" in ctl.ramp.released and "early" not in sim.commanded()  # off: not stopped
+    run_for(ctl, sim, CFG.activation_window_s + 1.0)
+    assert act.on and act.log[-1]["action"] == "on"
+    # on in a slow merge area: no request until it has cleared (or max_hold_s has passed)
+    t_on = act.log[-1]["time_s"]
+    assert not act.ready(sim.time_s, sim, P.v_c_mps)
+    assert act.ready(t_on + CFG.max_hold_s, sim, P.v_c_mps)
+    sim.inflow_per_minute = 60  # demand down by 25 %
+    run_for(ctl, sim, CFG.activation_window_s + 1.0)
+    assert not act.on and act.log[-1]["action"] == "off"
+    summary = act.summary(sim.time_s)
+    assert 0.0 < summary["comc_on_share"] < 1.0 and summary["activation_switches"] == 2
+
+
+def test_where_pays_stays_off_where_the_merge_area_flows_freely():
+    sim = CountingSim(0.0)
+    for k in range(10):
+        sim.put_mainline(f"m{k}", STRETCH_FROM_X + 20.0 * k + 1.0, PARAMS.v_o_mps)
+    ctl = controller("where-pays", sim)
+    run_for(ctl, sim, 2 * CFG.activation_window_s)
+    assert not ctl.activation.on and ctl.activation.summary(sim.time_s)["comc_on_share"] == 0.0
+
+
+def test_paper_is_always_on():
+    sim = FakeSimulator(0.0)
+    ctl = controller("paper", sim)
+    assert ctl.activation.on and ctl.activation.summary(100.0) == {
+        "comc_on_share": 1.0,
+        "activation_switches": 0,
+    }
+
+
+# -- one short SUMO run per strategy ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("strategy", ["predictive", "where-pays"])
+def test_a_short_sumo_run_of_each_strategy_is_safe_and_counts_everyone(tmp_path, strategy):
+    from comc_sumo.cases import Case
+    from comc_sumo.experiment import RunSpec
+    from comc_sumo.single_run import run_one
+
+    spec = RunSpec(load_scenario("2C"), Case.named("comc", strategy=strategy), 1, 420.0)
+    summary = run_one(spec, tmp_path)
+    assert summary["collisions"] == 0 and summary["teleports"] == 0
+    assert summary["unfinished"] == 0 and summary["not_inserted"] == 0
+    if strategy == "predictive":  # where-pays measures for 5 min first: no cycle yet
+        assert summary["cycles_completed"] >= 2 and summary["merge_success_rate"] == 1.0
+    else:
+        assert 0.0 <= summary["comc_on_share"] <= 1.0
