@@ -172,10 +172,13 @@ def _main(argv: Sequence[str] | None) -> int:
         raise UsageError("--seeds and --workers must be >= 1")
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
     cells, skipped = feasible_cells(q_ms, q_rs, args.duration)
+    if not cells:
+        raise UsageError(
+            f"none of the {len(skipped)} cells has a feasible CoMC plan ({skipped[0][2]}): "
+            "lower --q-m or --q-r"
+        )
     for q_m, q_r, why in skipped:
         print(f"skipped q_m {q_m:g}, q_r {q_r:g}: {why}", file=sys.stderr)
-    if not cells:
-        raise UsageError("no cell of the grid has a feasible CoMC plan: lower --q-m or --q-r")
     cases = [BASE] + [Case.named("comc", strategy=s) for s in strategies]
     specs = [
         RunSpec(s, c, k, args.duration, lanechange_duration_s=args.lanechange_duration)

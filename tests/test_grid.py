@@ -1,0 +1,55 @@
+"""The demand grid: cells, the change table, the map and bad input."""
+
+import pytest
+
+from comc_sumo import grid
+from comc_sumo.cli import UsageError
+
+
+def test_flow_values_ranges_and_lists():
+    assert grid.flow_values("1600:1800:100", "--q-m") == [1600.0, 1700.0, 1800.0]
+    assert grid.flow_values("200,500", "--q-r") == [200.0, 500.0]
+    for bad in ("1800:1600:100", "0,100", "a", "100:200:0", "7000"):
+        with pytest.raises(UsageError):
+            grid.flow_values(bad, "--q-m")
+
+
+def test_cells_without_a_plan_are_skipped_with_the_reason():
+    cells, skipped = grid.feasible_cells([2200.0], [500.0, 600.0], 3600.0)
+    assert [c.name for c in cells] == ["grid-qm2200-qr500"]
+    assert skipped[0][:2] == (2200.0, 600.0) and "no feasible CoMC plan" in skipped[0][2]
+
+
+def _run(q_m, q_r, case, seed, delay, valid=True):
+    return {"scenario": f"grid-qm{q_m}-qr{q_r}", "case": case, "seed": seed, "valid": valid,
+            "all_delay_s": delay, "ramp_delay_s": delay, "mainline_delay_s": delay}  # fmt: skip
+
+
+def test_grid_table_is_the_change_against_base_over_valid_runs(tmp_path):
+    runs = [
+        _run(2000, 300, "base", 1, 10.0),
+        _run(2000, 300, "base", 2, 12.0),
+        _run(2000, 300, "comc-where-pays", 1, 5.5),
+        _run(2000, 300, "comc-where-pays", 2, 99.0, valid=False),  # kept out
+        _run(2200, 500, "base", 1, 20.0),
+        _run(2200, 500, "comc-where-pays", 1, 30.0),
+    ]
+    table = grid.grid_table(runs).set_index(["q_m_vph_per_lane", "q_r_vph", "case"])
+    assert table.loc[(2000, 300, "comc-where-pays"), "change_pct"] == pytest.approx(-50.0)
+    assert table.loc[(2000, 300, "comc-where-pays"), "seeds"] == 1
+    assert table.loc[(2200, 500, "comc-where-pays"), "change_pct"] == pytest.approx(50.0)
+    fig = grid.grid_figure(table.reset_index(), "test")
+    fig.savefig(tmp_path / "grid.png")
+    assert (tmp_path / "grid.png").stat().st_size > 0
+
+
+def test_bad_grid_input_is_one_line_and_exit_2(tmp_path, capsys):
+    for argv in (
+        ["--controller", "bogus"],
+        ["--q-m", "2300", "--q-r", "900"],  # no feasible cell
+        ["--seeds", "0"],
+    ):
+        assert grid.main([*argv, "--out", str(tmp_path / "g")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("python -m comc_sumo.grid: error:"), err
+    assert not (tmp_path / "g").exists()
