@@ -25,6 +25,7 @@ from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.controller import STRATEGIES
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import DEFAULT_LANECHANGE_DURATION_S, RunSpec
+from comc_sumo.plots import plot_demand_grid
 from comc_sumo.scenario import Scenario, load_scenario, parse_scenario
 from comc_sumo.single_run import comc_plan
 
@@ -105,41 +106,6 @@ def study_demands() -> dict[str, tuple[float, float]]:
     return out
 
 
-def grid_figure(table: pd.DataFrame, title: str):
-    """One map per CoMC case: change of all-vehicle delay against base, the study marked."""
-    from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.figure import Figure
-
-    cases = [c for c in table["case"].unique() if c != BASE.label]
-    q_ms = sorted(table["q_m_vph_per_lane"].unique())
-    q_rs = sorted(table["q_r_vph"].unique())
-    fig = Figure(figsize=(4.2 * max(1, len(cases)), 3.8), layout="constrained")
-    axes = fig.subplots(1, max(1, len(cases)), squeeze=False)[0]
-    norm = TwoSlopeNorm(vmin=-100.0, vcenter=0.0, vmax=100.0)
-    marks = study_demands()
-    for ax, case in zip(axes, cases, strict=False):
-        cell = table[table["case"] == case].set_index(["q_r_vph", "q_m_vph_per_lane"])
-        z = np.full((len(q_rs), len(q_ms)), np.nan)
-        for i, q_r in enumerate(q_rs):
-            for j, q_m in enumerate(q_ms):
-                if (q_r, q_m) in cell.index:
-                    z[i, j] = cell.loc[(q_r, q_m), "change_pct"]
-                    ax.text(j, i, f"{z[i, j]:+.0f}", ha="center", va="center", fontsize=7)
-        im = ax.imshow(z, origin="lower", cmap="RdBu_r", norm=norm, aspect="auto")
-        for name, (q_m, q_r) in marks.items():
-            if q_m in q_ms and q_r in q_rs:
-                ax.text(q_ms.index(q_m), q_rs.index(q_r) + 0.3, name, ha="center", fontsize=7,
-                        weight="bold")  # fmt: skip
-        ax.set_xticks(range(len(q_ms)), [f"{v:g}" for v in q_ms], rotation=90, fontsize=7)
-        ax.set_yticks(range(len(q_rs)), [f"{v:g}" for v in q_rs], fontsize=7)
-        ax.set_xlabel("q_m [veh/h/lane]")
-        ax.set_ylabel("q_r [veh/h]")
-        ax.set_title(f"{case}: all-vehicle delay vs base [%]", fontsize=9)
-    fig.colorbar(im, ax=axes, shrink=0.8)
-    fig.suptitle(title, fontsize=9)
-    return fig
-
-
 def build_parser() -> OneLineParser:
     names = ",".join(STRATEGIES)
     p = OneLineParser(
@@ -196,7 +162,7 @@ def _main(argv: Sequence[str] | None) -> int:
             f"{args.seeds} seed(s) x {args.duration:g} s, lane changes "
             f"{args.lanechange_duration:g} s, {len(cells)} feasible cells"
         )
-        grid_figure(table, title).savefig(args.out / GRID_FIGURE, dpi=130)
+        plot_demand_grid(table, study_demands(), BASE.label, title, args.out / GRID_FIGURE)
     print(f"wrote {args.out / GRID_FILE} and {args.out / GRID_FIGURE}")
     if batch.failed:
         print(f"{len(batch.failed)} run(s) failed; re-running the same command redoes them",

@@ -4,6 +4,7 @@ import pytest
 
 from comc_sumo import grid
 from comc_sumo.cli import UsageError
+from comc_sumo.plots import plot_demand_grid
 
 
 def test_flow_values_ranges_and_lists():
@@ -38,8 +39,8 @@ def test_grid_table_is_the_change_against_base_over_valid_runs(tmp_path):
     assert table.loc[(2000, 300, "comc-where-pays"), "change_pct"] == pytest.approx(-50.0)
     assert table.loc[(2000, 300, "comc-where-pays"), "seeds"] == 1
     assert table.loc[(2200, 500, "comc-where-pays"), "change_pct"] == pytest.approx(50.0)
-    fig = grid.grid_figure(table.reset_index(), "test")
-    fig.savefig(tmp_path / "grid.png")
+    marks = {"1A": (2000.0, 300.0)}
+    plot_demand_grid(table.reset_index(), marks, "base", "test", tmp_path / "grid.png")
     assert (tmp_path / "grid.png").stat().st_size > 0
 
 
