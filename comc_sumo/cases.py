@@ -18,6 +18,7 @@ from comc_sumo.errors import ComcError
 class CaseKind(Enum):
     BASE = "base"
     COMC = "comc"
+    ALINEA = "alinea"  # ALINEA ramp metering (comc_sumo.metering): no CoMC controller
 
 
 KINDS = tuple(k.value for k in CaseKind)
@@ -42,10 +43,12 @@ class Case:
             raise CaseError(
                 f"unknown strategy {self.strategy!r}: give one of {', '.join(STRATEGIES)}"
             )
-        if self.kind is CaseKind.BASE and (
+        if self.kind is not CaseKind.COMC and (
             self.plan_mode != "fixed" or self.strategy != DEFAULT_STRATEGY
         ):
-            raise CaseError("the base case has no plan mode or strategy: it runs no controller")
+            raise CaseError(
+                f"the {self.kind.value} case has no plan mode or strategy: it runs no CoMC"
+            )
 
     @classmethod
     def named(cls, kind: str, plan_mode: str = "fixed", strategy: str = DEFAULT_STRATEGY) -> Case:
@@ -55,7 +58,7 @@ class Case:
             k = CaseKind(kind)
         except ValueError:
             raise CaseError(f"unknown case {kind!r}: give one of {', '.join(KINDS)}") from None
-        return cls(k) if k is CaseKind.BASE else cls(k, plan_mode, strategy)
+        return cls(k) if k is not CaseKind.COMC else cls(k, plan_mode, strategy)
 
     @classmethod
     def parse(cls, label: str) -> Case:
@@ -72,7 +75,13 @@ class Case:
 
     @property
     def is_controlled(self) -> bool:
+        """The CoMC controller runs."""
         return self.kind is CaseKind.COMC
+
+    @property
+    def is_metered(self) -> bool:
+        """The ramp meter runs (on the metered network)."""
+        return self.kind is CaseKind.ALINEA
 
     @property
     def label(self) -> str:
@@ -88,13 +97,16 @@ class Case:
     @property
     def study_reference(self) -> str | None:
         """Which of the study's published result sets this case is compared with."""
-        if not self.is_controlled:
+        if self.kind is CaseKind.BASE:
             return "base"
+        if self.kind is CaseKind.ALINEA:
+            return None  # the study has no metering
         return "comc" if (self.plan_mode, self.strategy) == ("fixed", DEFAULT_STRATEGY) else None
 
 
 BASE = Case(CaseKind.BASE)
 COMC = Case(CaseKind.COMC)
+ALINEA = Case(CaseKind.ALINEA)
 
 
 def kind_of(label: str) -> CaseKind | None:

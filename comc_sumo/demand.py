@@ -23,7 +23,7 @@ import numpy as np
 
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import S_PER_H
-from comc_sumo.site import MAINLINE_ROUTE, RAMP_ROUTE
+from comc_sumo.site import MAINLINE_ROUTE, METERED_RAMP_ROUTE, RAMP_ROUTE
 from comc_sumo.vehicles import (
     CAV_TYPE_ID,
     HUMAN_DEFAULT,
@@ -107,8 +107,11 @@ def write_routes(
     vtype: VehicleType,
     path: Path,
     human: VehicleType = HUMAN_DEFAULT,
+    *,
+    metered: bool = False,
 ) -> Path:
     """The route file (gzip if the name ends in .gz). Departures are written to 1 ms.
+    ``metered``: the ramp route of the metered network (``site.METERED_NET_FILE``).
 
     ``vtype`` is the CAV, ``human`` the human-driven type, written only if some arrival is one;
     the CAV's queue type (``VehicleType.queue_type``) is there for the controller to switch to.
@@ -117,6 +120,7 @@ def write_routes(
     permanent entry queue (sumo-notes). A vehicle that cannot be inserted safely at its time
     waits and is inserted as soon as it can (insertion delay, measured per vehicle).
     """
+    ramp_route = METERED_RAMP_ROUTE if metered else RAMP_ROUTE
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<routes>",
@@ -124,7 +128,7 @@ def write_routes(
         "    " + vtype.queue_type().to_xml(QUEUE_TYPE_ID),
         *(["    " + human.to_xml(HUMAN_TYPE_ID)] if not all(a.cav for a in arrivals) else []),
         f'    <route id="{MAINLINE}" edges="{" ".join(MAINLINE_ROUTE)}"/>',
-        f'    <route id="{RAMP}" edges="{" ".join(RAMP_ROUTE)}"/>',
+        f'    <route id="{RAMP}" edges="{" ".join(ramp_route)}"/>',
     ]
     lines += [
         f'    <vehicle id="{a.veh_id}" type="{a.vtype_id}" route="{a.path}" '

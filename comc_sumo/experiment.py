@@ -15,6 +15,7 @@ from pathlib import Path
 from comc_sumo import layout
 from comc_sumo.cases import Case
 from comc_sumo.errors import ParameterError
+from comc_sumo.metering import AlineaSettings
 from comc_sumo.scenario import Scenario
 from comc_sumo.session import sumo_version
 
@@ -99,15 +100,23 @@ class RunSpec:
             for f in dataclasses.fields(self)
             if f.name not in ("scenario", "case", "seed")
         }
+        meter = {}
+        if self.case.is_metered:  # the meter's settings, o_target as it will run
+            meter = {"meter": digest(dataclasses.asdict(self.meter_settings()))}
         return {
             "scenario": self.scenario.name,
             "scenario_digest": scenario_digest(self.scenario),
             "case": self.case.label,
             "seed": int(self.seed),
             **settings,
+            **meter,
             "package_version": package_version(),
             "sumo_version": sumo_version(),
         }
+
+    def meter_settings(self) -> AlineaSettings:
+        """The ALINEA meter of this run, with o_target resolved (measured if ``auto``)."""
+        return self.scenario.alinea.resolved(self.lanechange_duration_s)
 
 
 def scenario_digest(scenario: Scenario) -> str:
@@ -123,7 +132,7 @@ def run_set(identity: dict) -> str:
 
 def setting(identity: dict) -> str:
     """The identity without seed and case: base and CoMC runs of one setting share arrivals."""
-    return digest({k: v for k, v in identity.items() if k not in ("seed", "case")})
+    return digest({k: v for k, v in identity.items() if k not in ("seed", "case", "meter")})
 
 
 def made_by(summary: dict) -> dict[str, str]:

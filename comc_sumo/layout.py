@@ -18,6 +18,8 @@ SPEED_CELLS_FILE = "speed_cells.csv"
 COLLISIONS_FILE = "collisions.csv"
 CYCLES_FILE = "cycles.csv"
 MEMBERS_FILE = "members.csv"
+METER_FILE = "meter.csv"  # the ramp meter's log per control interval (alinea case)
+METER_LOOPS_FILE = "meter_loops.xml"
 TRACE_FILE = "trace.csv"
 PLANS_FILE = "plans.csv"
 CONFIG_FILE = "run.sumocfg"
@@ -37,7 +39,8 @@ CONTROLLER_FILES = (CYCLES_FILE, MEMBERS_FILE, TRACE_FILE, PLANS_FILE)
 
 
 def required_files(controlled: bool) -> tuple[str, ...]:
-    """The files a complete run folder holds beside its summary."""
+    """The files a complete run folder holds beside its summary (a metered run's
+    ``METER_FILE`` is checked through its ``table_rows``)."""
     return REPORT_FILES + (CONTROLLER_FILES if controlled else ())
 
 

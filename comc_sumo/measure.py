@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +69,7 @@ EDGEDATA_FILE = "edgedata.xml"
 STATUSES = ("measured", "unfinished", "not_inserted", "incomplete")
 
 
-def detectors_xml(duration_s: float) -> str:
+def detectors_xml(duration_s: float, extra_rows: Sequence[str] = ()) -> str:
     """The additional file of the measurement: crossing loops and the speed-cell edgeData.
 
     Output files are named without folders: SUMO resolves them relative to this file, which
@@ -115,6 +116,7 @@ def detectors_xml(duration_s: float) -> str:
                 f'    <laneAreaDetector id="halts_{s.edge_id}" lane="{s.lane_id(0)}" pos="0" '
                 f'length="{s.length_m:.2f}" period="1000000" file="{HALTS_FILE}"/>'
             )
+    rows += extra_rows  # a case's own detectors (the ramp meter's loops)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n<additional>\n'
         + "\n".join(rows)

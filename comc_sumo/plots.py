@@ -282,3 +282,27 @@ def plot_demand_grid(
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     return path
+
+
+def plot_meter(log: pd.DataFrame, title: str, path: Path) -> Path:
+    """ALINEA over one run: occupancy downstream against its target, and the release rate."""
+    fig, (ax_o, ax_r) = _figure(2, 1, sharex=True, figsize=(7.0, 5.0), dpi=120)
+    t_min = log["time_s"] / 60.0
+    ax_o.plot(t_min, log["occupancy_pct"], lw=1, label="occupancy downstream")
+    ax_o.plot(t_min, log["o_target_pct"], "k--", lw=1, label="o_target")
+    ax_o.set_ylabel("occupancy [%]")
+    ax_o.legend(fontsize=8)
+    ax_r.step(t_min, log["rate_vph"], where="post", lw=1, color="tab:orange", label="rate r(k)")
+    flushed = log[log["flushed"].astype(bool)]
+    if not flushed.empty:
+        ax_r.plot(flushed["time_s"] / 60.0, flushed["rate_vph"], "rx", label="queue flush")
+    ax_r.set_ylabel("release rate [veh/h]")
+    ax_r.set_xlabel("time [min]")
+    ax_r.legend(fontsize=8)
+    for ax in (ax_o, ax_r):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"ALINEA: {title}", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path

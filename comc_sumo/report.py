@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from comc_sumo import layout, measure, site
-from comc_sumo.cases import BASE, COMC, Case, CaseKind, kind_of
+from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import made_by, package_version
@@ -437,7 +437,7 @@ def write_sweep(out: Path, runs: pd.DataFrame) -> pd.DataFrame | None:
 
 def write_report(out: Path) -> pd.DataFrame:
     """summary.csv, summary.md and speed_contours.png under out, from saved runs."""
-    from comc_sumo.plots import plot_delay_changes, plot_speed_contours
+    from comc_sumo.plots import plot_delay_changes, plot_meter, plot_speed_contours
 
     runs = read_summaries(out)
     for scenario, rows in runs.groupby("scenario_name"):
@@ -463,9 +463,14 @@ def write_report(out: Path) -> pd.DataFrame:
     plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
     labels = set(table["case"])
     if BASE.label in labels:
-        for case in sorted(c for c in labels if kind_of(c) is CaseKind.COMC):
+        compared = (CaseKind.COMC, CaseKind.ALINEA)
+        for case in sorted(c for c in labels if kind_of(c) in compared):
             name = "delay_changes.png" if case == COMC.label else f"delay_changes_{case}.png"
             plot_delay_changes(table, out / name, case, BASE.label)
+    for scenario, rows in runs[runs["case"] == ALINEA.label].groupby("scenario"):
+        first = rows.sort_values("seed").iloc[0]  # the meter of one run, its lowest seed
+        meter_log = read_table(Path(first["folder"]) / layout.METER_FILE)
+        plot_meter(meter_log, f"{scenario}, seed {first['seed']}", out / f"meter_{scenario}.png")
     write_sweep(out, runs)
     return table
 

@@ -43,7 +43,11 @@ def build_parser() -> OneLineParser:
     p = OneLineParser(prog=PROG, description="Simulate scenarios (base and CoMC) over seeds.")
     p.add_argument("--scenario", default="2C", metavar="NAME|PATH|all", help="default 2C")
     p.add_argument(
-        "--case", "--cases", dest="cases", default="base,comc", help="base, comc or base,comc"
+        "--case",
+        "--cases",
+        dest="cases",
+        default="base,comc",
+        help="base, comc, alinea or a comma list (default base,comc)",
     )
     p.add_argument("--seeds", type=int, default=None, help="run seeds 1..N")
     p.add_argument("--seed-list", default=None, help="comma-separated seeds, e.g. 3,7")

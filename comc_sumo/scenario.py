@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from comc_sumo.errors import ComcError, ScenarioError
+from comc_sumo.metering import AlineaSettings
 from comc_sumo.params import ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import PlanResult, solve_plan
@@ -51,6 +52,7 @@ _TOP_KEYS = {
     "human",
     "reference",
     "simulation",
+    "alinea",
 }
 _SIMULATION_KEYS = {"lanechange_duration_s"}
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph", "profile"}
@@ -122,6 +124,8 @@ class Scenario:
     lanechange_duration_s: float | None = None
     # the scenario a sweep variant was derived from (its own name if it is not a variant)
     family: str = ""
+    # [alinea]: the ramp meter of the alinea case (comc_sumo.metering)
+    alinea: AlineaSettings = field(default_factory=AlineaSettings)
 
     def __post_init__(self) -> None:
         if not valid_name(self.name):
@@ -240,6 +244,10 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
 
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
+    try:
+        alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
+    except ComcError as exc:
+        raise ScenarioError(str(exc)) from None
 
     return Scenario(
         name=name.strip(),
@@ -257,6 +265,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         reference_results=ref_results,
         source=source,
         lanechange_duration_s=None if lc is None else float(lc),
+        alinea=alinea,
     )
 
 

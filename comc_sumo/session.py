@@ -323,6 +323,13 @@ class LibsumoSimulator:
         """Vehicles each induction loop counted in its last complete interval."""
         return [self._lib.inductionloop.getLastIntervalVehicleNumber(i) for i in loop_ids]
 
+    def loop_occupancy_pct(self, loop_ids: tuple[str, ...]) -> list[float]:
+        """Occupancy (%) each induction loop measured in its last complete interval."""
+        return [self._lib.inductionloop.getLastIntervalOccupancy(i) for i in loop_ids]
+
+    def set_signal(self, tls_id: str, state: str) -> None:
+        self._lib.trafficlight.setRedYellowGreenState(tls_id, state)
+
     def lane_change_mode(self, veh: str) -> int:
         return self._veh.getLaneChangeMode(veh)
 

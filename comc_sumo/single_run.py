@@ -17,7 +17,9 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-from comc_sumo import layout, measure, site
+import pandas as pd
+
+from comc_sumo import layout, measure, metering, site
 from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
@@ -39,16 +41,23 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
     Returns the configuration file and the demand written into the routes.
     """
     folder.mkdir(parents=True, exist_ok=True)
-    if not site.NET_FILE.is_file():
-        raise ComcError(
-            f"network {site.NET_FILE} is missing: rebuild it with python -m comc_sumo.site"
-        )
+    metered = spec.case.is_metered
+    net_file = site.METERED_NET_FILE if metered else site.NET_FILE
+    if not net_file.is_file():
+        raise ComcError(f"network {net_file} is missing: rebuild it with python -m comc_sumo.site")
     s = spec.scenario
     arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration)
-    routes = write_routes(arrivals, s.vehicle, folder / layout.ROUTES_FILE, human=s.human)
+    routes = write_routes(
+        arrivals, s.vehicle, folder / layout.ROUTES_FILE, human=s.human, metered=metered
+    )
     detectors = folder / layout.DETECTORS_FILE
-    detectors.write_text(measure.detectors_xml(spec.duration_s), encoding="utf-8")
-    net = shutil.copyfile(site.NET_FILE, folder / layout.NET_FILE)
+    meter_rows = (
+        metering.detectors_xml_rows(spec.meter_settings(), layout.METER_LOOPS_FILE)
+        if metered
+        else []
+    )
+    detectors.write_text(measure.detectors_xml(spec.duration_s, meter_rows), encoding="utf-8")
+    net = shutil.copyfile(net_file, folder / layout.NET_FILE)
     config = SumoConfig(
         net_file=net,
         route_file=routes,
@@ -86,6 +95,7 @@ class SimResult:
     wall_s: float
     end_s: float
     controller: CoMCController | None = None
+    meter: metering.Meter | None = None
 
 
 def simulate(spec: RunSpec, config_file: Path) -> SimResult:
@@ -93,6 +103,12 @@ def simulate(spec: RunSpec, config_file: Path) -> SimResult:
     end = spec.duration_s + spec.drain_s
     t0 = time.perf_counter()
     with SumoSession(config_file, console_log=config_file.parent / layout.SUMO_LOG_FILE) as session:
+        if spec.case.is_metered:
+            meter = metering.Meter(LibsumoSimulator(session), spec.meter_settings())
+            while _running(session, spec.duration_s, end):
+                session.step()
+                meter.step()
+            return SimResult(time.perf_counter() - t0, session.time_s, meter=meter)
         if not spec.case.is_controlled:
             # no Python in the loop: SUMO runs each stretch in one call
             while _running(session, spec.duration_s, end):
@@ -168,6 +184,7 @@ RAW_OUTPUTS = (
     measure.LANE_CHANGE_FILE,
     layout.TRIPINFO_FILE,
     layout.COLLISION_XML_FILE,
+    layout.METER_LOOPS_FILE,
 )
 
 
@@ -209,6 +226,7 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         "accel_lane_halts": measure.read_accel_lane_halts(folder / measure.HALTS_FILE),
         **measure.read_statistics(folder / layout.STATISTICS_FILE),
         **_controller_outputs(result.controller, spec, folder, rows),
+        **_meter_outputs(result.meter, folder, rows),
         "wall_s": round(result.wall_s, 3),
         "sumo_version": identity["sumo_version"],
         "package_version": identity["package_version"],
@@ -235,6 +253,14 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
 def _write_table(df, path: Path) -> int:
     df.to_csv(path, index=False)
     return len(df)
+
+
+def _meter_outputs(meter: metering.Meter | None, folder: Path, rows: dict[str, int]) -> dict:
+    """The meter's log per control interval (its row count into ``rows``); summary keys."""
+    if meter is None:
+        return {}
+    rows[layout.METER_FILE] = _write_table(pd.DataFrame(meter.log), folder / layout.METER_FILE)
+    return meter.summary()
 
 
 def _controller_outputs(

@@ -68,6 +68,13 @@ WP_TO_MP_M = 260.0
 NET_FILE = NETWORK_DIR / "site.net.xml"
 PLAIN_PREFIX = NETWORK_DIR / "site"
 
+# The ramp-metered variant (ALINEA case only): the ramp is cut at the WP into ``ramp`` (to
+# the stop line) and ``ramp_meter`` (stop line to MP), joined by a traffic-light node whose
+# one link is the meter; the same storage behind the stop line as CoMC's queue.
+METER_EDGE = "ramp_meter"
+METER_TLS = "meter"
+METERED_NET_FILE = NETWORK_DIR / "site_metered.net.xml"
+
 
 @dataclass(frozen=True)
 class Section:
@@ -123,6 +130,7 @@ SECTIONS = mainline_sections()
 SECTION_BY_EDGE = {s.edge_id: s for s in SECTIONS}
 MAINLINE_ROUTE = tuple(s.edge_id for s in SECTIONS)
 RAMP_ROUTE = (RAMP_EDGE, *(s.edge_id for s in SECTIONS if s.x0 >= MP_X))
+METERED_RAMP_ROUTE = (RAMP_EDGE, METER_EDGE, *RAMP_ROUTE[1:])
 
 
 def section_at(x: float) -> Section:
@@ -152,6 +160,8 @@ def mainline_x(edge_id: str, lane_pos_m: float) -> float | None:
         return s.x0 + lane_pos_m
     if edge_id == RAMP_EDGE:
         return MP_X - (RAMP_M - lane_pos_m)
+    if edge_id == METER_EDGE:
+        return MP_X - (WP_TO_MP_M - lane_pos_m)
     return None
 
 
@@ -161,8 +171,9 @@ def mainline_x(edge_id: str, lane_pos_m: float) -> float | None:
 BANNED_CHANGE_CLASSES = ("emergency", "authority")
 
 
-def plain_xml() -> dict[str, str]:
-    """The netconvert plain-XML sources: {'nod': ..., 'edg': ..., 'con': ...}."""
+def plain_xml(metered: bool = False) -> dict[str, str]:
+    """The netconvert plain-XML sources: {'nod': ..., 'edg': ..., 'con': ...}; ``metered``:
+    the ramp cut at the WP by the meter's traffic light."""
     main_mps, ramp_mps = MAINLINE_KMH / KMH_PER_MPS, RAMP_KMH / KMH_PER_MPS
     nodes = [f'    <node id="n{i}" x="{x:.2f}" y="0.00" type="priority"/>' for i, x in _nodes()]
     # The ramp starts 700 m upstream of MP, offset to the right, and runs straight into MP;
@@ -182,9 +193,21 @@ def plain_xml() -> dict[str, str]:
             f'numLanes="{s.lanes}" speed="{main_mps:.4f}" length="{s.length_m:.2f}"'
             + (f">\n{body}\n    </edge>" if body else "/>")
         )
+    ramp_to, ramp_m = node_of[MP_X], RAMP_M
+    if metered:  # the stop line at the WP, on the straight ramp
+        share = (RAMP_M - WP_TO_MP_M) / RAMP_M
+        nodes.append(
+            f'    <node id="{METER_TLS}" x="{MP_X - WP_TO_MP_M:.2f}" y="{-40.0 * (1 - share):.2f}" '
+            'type="traffic_light"/>'
+        )
+        ramp_to, ramp_m = METER_TLS, RAMP_M - WP_TO_MP_M
+        edges.append(
+            f'    <edge id="{METER_EDGE}" from="{METER_TLS}" to="{node_of[MP_X]}" numLanes="1" '
+            f'speed="{ramp_mps:.4f}" length="{WP_TO_MP_M:.2f}"/>'
+        )
     edges.append(
-        f'    <edge id="{RAMP_EDGE}" from="ramp_start" to="{node_of[MP_X]}" numLanes="1" '
-        f'speed="{ramp_mps:.4f}" length="{RAMP_M:.2f}"/>'
+        f'    <edge id="{RAMP_EDGE}" from="ramp_start" to="{ramp_to}" numLanes="1" '
+        f'speed="{ramp_mps:.4f}" length="{ramp_m:.2f}"/>'
     )
     for a, b in itertools.pairwise(SECTIONS):
         # Lane by lane, the outer and inner lanes keep their roles: entering the merging area
@@ -200,8 +223,13 @@ def plain_xml() -> dict[str, str]:
                 f'toLane="{to}"/>'
             )
     first_merge = section_at(MP_X)
+    last_ramp = METER_EDGE if metered else RAMP_EDGE
+    if metered:
+        cons.append(
+            f'    <connection from="{RAMP_EDGE}" to="{METER_EDGE}" fromLane="0" toLane="0"/>'
+        )
     cons.append(
-        f'    <connection from="{RAMP_EDGE}" to="{first_merge.edge_id}" fromLane="0" toLane="0"/>'
+        f'    <connection from="{last_ramp}" to="{first_merge.edge_id}" fromLane="0" toLane="0"/>'
     )
 
     def doc(root: str, rows: list[str]) -> str:
@@ -226,15 +254,16 @@ def netconvert_binary() -> Path:
     return Path(sumo.SUMO_HOME) / "bin" / "netconvert"
 
 
-def build_network(out_dir: Path = NETWORK_DIR) -> Path:
+def build_network(out_dir: Path = NETWORK_DIR, *, metered: bool = False) -> Path:
     """Write the plain-XML sources and run netconvert; returns the .net.xml path."""
     out_dir.mkdir(parents=True, exist_ok=True)
+    stem = (METERED_NET_FILE if metered else NET_FILE).name.removesuffix(".net.xml")
     files = {}
-    for kind, text in plain_xml().items():
-        path = out_dir / f"site.{kind}.xml"
+    for kind, text in plain_xml(metered).items():
+        path = out_dir / f"{stem}.{kind}.xml"
         path.write_text(text, encoding="utf-8")
         files[kind] = path
-    net = out_dir / "site.net.xml"
+    net = out_dir / f"{stem}.net.xml"
     cmd = [
         str(netconvert_binary()),
         "--node-files",
@@ -267,8 +296,9 @@ def build_network(out_dir: Path = NETWORK_DIR) -> Path:
 
 def main() -> int:
     """``python -m comc_sumo.site``: rebuild ``networks/`` with the pinned netconvert."""
-    net = build_network()
-    print(f"wrote {net} ({len(SECTIONS)} mainline sections + ramp) with {netconvert_binary()}")
+    net, metered = build_network(), build_network(metered=True)
+    print(f"wrote {net} ({len(SECTIONS)} mainline sections + ramp) and {metered} (the ramp "
+          f"meter's variant) with {netconvert_binary()}")  # fmt: skip
     return 0
 
 

@@ -1,0 +1,274 @@
+"""ALINEA ramp metering, the field's yardstick (issue 13): the law, the signal, the queue flush.
+
+ALINEA (Papageorgiou, Hadj-Salem and Blosseville, 1991) feeds back the occupancy measured
+downstream of the merge: every control interval T the release rate becomes
+
+    r(k) = r(k-1) + K_R (o_target - o_out(k-1)),  clipped to [r_min, r_max]
+
+with occupancies in % and K_R = 70 veh/h per % (the published value). The rate is run as one
+vehicle per green: a short green (2 s, one start from the stop line) every 3600 / r seconds,
+red otherwise, so the rate is exact whatever the queue and needs no saturation-flow estimate.
+The signal stands at the WP (``site.METERED_NET_FILE``), so the storage behind it is CoMC's.
+When the queue reaches back to near the ramp's entry the meter flushes (green) until it has
+shrunk, so the ramp never backs up out of the network. A signal binds every driver, CAV or not.
+
+o_target is the site's critical occupancy, measured (``python -m comc_sumo.critical``): the
+occupancy at which the downstream flow peaks, from base runs with the meter held green.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+from comc_sumo import site
+from comc_sumo.errors import ParameterError
+from comc_sumo.params import S_PER_H, is_number
+from comc_sumo.paths import NETWORK_DIR
+
+CRITICAL_FILE = NETWORK_DIR / "critical_occupancy.json"
+HALT_SPEED_MPS = 1.39  # SUMO's halting threshold (5 km/h): a vehicle below it is queued
+LOOP_PREFIX = "alinea_out"
+
+
+@dataclass(frozen=True)
+class AlineaSettings:
+    """The meter's parameters (scenario table ``[alinea]``), validated on creation."""
+
+    interval_s: float = 60.0  # control period T (the 1991 field test: 1 min)
+    k_r_vph_per_pct: float = 70.0  # K_R, veh/h per % of occupancy (published default)
+    o_target_pct: float | None = None  # None: "auto", the site's measured critical occupancy
+    r_min_vph: float = 240.0  # one vehicle every 15 s
+    r_max_vph: float = 900.0  # one vehicle every 4 s: 2 s green, 2 s red
+    green_s: float = 2.0  # one vehicle per green
+    detector_m: float = 100.0  # loops on every lane this far downstream of the merge area
+    flush_pos_m: float = 100.0  # a queue reaching back to this ramp position flushes
+    hold_green: bool = False  # measure only: the meter stays green (critical occupancy)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "hold_green":
+                if not isinstance(v, bool):
+                    raise ParameterError(f"alinea.hold_green = {v!r} must be true or false")
+            elif f.name == "o_target_pct" and v is None:
+                continue
+            elif not (is_number(v) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"alinea.{f.name} = {v!r} must be a number > 0")
+        if self.o_target_pct is not None and not (0 < self.o_target_pct < 100):
+            raise ParameterError(f"alinea.o_target_pct = {self.o_target_pct!r}: give 0-100 %")
+        if not self.r_min_vph < self.r_max_vph:
+            raise ParameterError(
+                f"alinea.r_min_vph = {self.r_min_vph:g} must be below r_max_vph = "
+                f"{self.r_max_vph:g}"
+            )
+        if cycle_s(self.r_max_vph) <= self.green_s:
+            raise ParameterError(
+                f"alinea.r_max_vph = {self.r_max_vph:g} leaves no red after a "
+                f"{self.green_s:g} s green (one vehicle per green): give at most "
+                f"{S_PER_H / (self.green_s + 1):.0f} veh/h"
+            )
+        if not self.flush_pos_m < site.RAMP_M - site.WP_TO_MP_M:
+            raise ParameterError(
+                f"alinea.flush_pos_m = {self.flush_pos_m:g} must lie before the stop line "
+                f"({site.RAMP_M - site.WP_TO_MP_M:g} m along the ramp)"
+            )
+        if self.detector_m >= site.DOWNSTREAM_M - 150.0:
+            raise ParameterError(
+                f"alinea.detector_m = {self.detector_m:g} must leave the measured exit "
+                f"downstream: give less than {site.DOWNSTREAM_M - 150.0:g} m"
+            )
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any], where: str) -> AlineaSettings:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(table) - known)
+        if unknown:
+            raise ParameterError(
+                f"{where}: [alinea] has no key {unknown[0]!r}; known: {', '.join(sorted(known))}"
+            )
+        values = dict(table)
+        if values.get("o_target_pct") == "auto":
+            values["o_target_pct"] = None
+        try:
+            return cls(**values)
+        except ParameterError as exc:
+            raise ParameterError(f"{where}: {exc}") from None
+
+    @property
+    def detector_x(self) -> float:
+        return site.MERGE_END_X + self.detector_m
+
+    def resolved(self, lanechange_duration_s: float) -> AlineaSettings:
+        """With o_target set: the given one, or the site's measured critical occupancy."""
+        if self.o_target_pct is not None or self.hold_green:
+            return self
+        return replace(self, o_target_pct=critical_occupancy(lanechange_duration_s)["o_crit_pct"])
+
+
+def alinea_rate(r_prev_vph: float, o_out_pct: float, s: AlineaSettings) -> float:
+    """r(k) = r(k-1) + K_R (o_target - o_out(k-1)), clipped to [r_min, r_max]."""
+    r = r_prev_vph + s.k_r_vph_per_pct * (s.o_target_pct - o_out_pct)
+    return min(max(r, s.r_min_vph), s.r_max_vph)
+
+
+def cycle_s(rate_vph: float) -> float:
+    """One vehicle per green: a green every 3600 / r seconds."""
+    return S_PER_H / rate_vph
+
+
+def signal_state(t: float, cycle_start_s: float, rate_vph: float, green_s: float) -> str:
+    """'G' during the green at the start of each cycle, 'r' for the rest."""
+    return "G" if (t - cycle_start_s) % cycle_s(rate_vph) < green_s - 1e-9 else "r"
+
+
+def must_flush(queue_tail_pos_m: float | None, flushing: bool, flush_pos_m: float) -> bool:
+    """Flush when the queue reaches back to ``flush_pos_m``; stop once it ends twice as far
+    from the entry (a hysteresis, so the meter does not flicker)."""
+    if queue_tail_pos_m is None:
+        return False
+    limit = 2 * flush_pos_m if flushing else flush_pos_m
+    return queue_tail_pos_m <= limit
+
+
+def queue_tail(ramp: list[tuple[float, float]]) -> tuple[int, float | None]:
+    """Of (position, speed) on the ramp up to the stop line: how many stand in the queue
+    from the stop line back, and where its last vehicle is (None: no queue)."""
+    tail, n = None, 0
+    for pos, speed in sorted(ramp, reverse=True):
+        if speed >= HALT_SPEED_MPS:
+            break
+        tail, n = pos, n + 1
+    return n, tail
+
+
+def critical_occupancy(lanechange_duration_s: float) -> dict:
+    """The site's measured critical occupancy for this lane-change duration."""
+    key = f"{float(lanechange_duration_s):g}"
+    try:
+        table = json.loads(CRITICAL_FILE.read_text(encoding="utf-8"))
+        return table[key]
+    except (OSError, ValueError, KeyError):
+        raise ParameterError(
+            f"no critical occupancy measured for {key} s lane changes in {CRITICAL_FILE}: "
+            f"run python -m comc_sumo.critical --lanechange-duration {key}, or give "
+            "[alinea] o_target_pct"
+        ) from None
+
+
+class MeterSimulator(Protocol):
+    """What the meter needs of the simulation."""
+
+    @property
+    def time_s(self) -> float: ...
+    def lane_states(self, lane_id: str) -> list: ...
+    def loop_occupancy_pct(self, loop_ids: tuple[str, ...]) -> list[float]: ...
+    def loop_counts(self, loop_ids: tuple[str, ...]) -> list[int]: ...
+    def set_signal(self, tls_id: str, state: str) -> None: ...
+
+
+def loop_ids(lanes: int = 2) -> tuple[str, ...]:
+    return tuple(f"{LOOP_PREFIX}_{lane}" for lane in range(lanes))
+
+
+class Meter:
+    """Runs the meter: call :meth:`step` after every simulation step."""
+
+    def __init__(self, sim: MeterSimulator, settings: AlineaSettings) -> None:
+        self.sim, self.s = sim, settings
+        self.loops = loop_ids(site.section_at(settings.detector_x).lanes)
+        self.rate_vph = settings.r_max_vph  # start open: nothing is measured yet
+        self.flushing = False
+        self.log: list[dict] = []
+        self._cycle_start = 0.0
+        self._state = ""
+        self._next_control = settings.interval_s
+        self._green_steps = self._steps = 0
+        self._flushed = False  # flushed at some time in this interval
+        self._queue = (0, None)
+
+    def step(self) -> None:
+        t = self.sim.time_s
+        self._queue = queue_tail(
+            [(st.pos_m, st.speed_mps) for _, st in self.sim.lane_states(f"{site.RAMP_EDGE}_0")]
+        )
+        self.flushing = must_flush(self._queue[1], self.flushing, self.s.flush_pos_m)
+        self._flushed |= self.flushing
+        if t + 1e-9 >= self._next_control:
+            self._control(t)
+        open_ = self.s.hold_green or self.flushing
+        state = "G" if open_ else signal_state(t, self._cycle_start, self.rate_vph, self.s.green_s)
+        if state != self._state:
+            self.sim.set_signal(site.METER_TLS, state)
+            self._state = state
+        self._steps += 1
+        self._green_steps += state == "G"
+
+    def _control(self, t: float) -> None:
+        occupancy = self.sim.loop_occupancy_pct(self.loops)
+        o_out = sum(occupancy) / len(occupancy)
+        flow = sum(self.sim.loop_counts(self.loops)) * S_PER_H / self.s.interval_s
+        if not self.s.hold_green:
+            rate = alinea_rate(self.rate_vph, o_out, self.s)
+            if rate != self.rate_vph:
+                self.rate_vph, self._cycle_start = rate, t  # the new cycle starts now
+        self.log.append(
+            {
+                "time_s": t,
+                "occupancy_pct": o_out,
+                "o_target_pct": self.s.o_target_pct,
+                "downstream_flow_vph": flow,
+                "rate_vph": self.rate_vph,
+                "green_share": self._green_steps / max(self._steps, 1),
+                "queue_vehicles": self._queue[0],
+                "flushed": self._flushed,
+            }
+        )
+        self._next_control += self.s.interval_s
+        self._green_steps = self._steps = 0
+        self._flushed = self.flushing
+
+    def summary(self) -> dict:
+        rows = self.log
+        mean_rate = sum(r["rate_vph"] for r in rows) / len(rows) if rows else math.nan
+        return {
+            "meter_o_target_pct": self.s.o_target_pct,
+            "meter_mean_rate_vph": mean_rate,
+            "meter_flush_intervals": sum(r["flushed"] for r in rows),
+            "meter_max_queue_vehicles": max((r["queue_vehicles"] for r in rows), default=0),
+        }
+
+
+def detectors_xml_rows(settings: AlineaSettings, file_name: str) -> list[str]:
+    """The meter's loops: every lane at ``detector_x``, aggregated per control interval."""
+    s = site.section_at(settings.detector_x)
+    return [
+        f'    <inductionLoop id="{loop}" lane="{s.lane_id(lane)}" '
+        f'pos="{settings.detector_x - s.x0:.2f}" period="{settings.interval_s:g}" '
+        f'file="{file_name}"/>'
+        for lane, loop in enumerate(loop_ids(s.lanes))
+    ]
+
+
+def critical_from_log(rows: list[dict], min_samples: int = 5) -> dict:
+    """The occupancy (1 % bins) at which the mean downstream flow peaks, over intervals of
+    meter logs held green; bins with fewer than ``min_samples`` intervals are left out."""
+    bins: dict[int, list[float]] = {}
+    for r in rows:
+        bins.setdefault(int(r["occupancy_pct"]), []).append(r["downstream_flow_vph"])
+    usable = {b: sum(v) / len(v) for b, v in bins.items() if len(v) >= min_samples}
+    if not usable:
+        raise ParameterError("too few intervals to find the critical occupancy: run longer")
+    peak = max(usable, key=usable.get)
+    return {"o_crit_pct": peak + 0.5, "q_max_vph": usable[peak], "intervals": len(rows)}
+
+
+def write_critical(lanechange_duration_s: float, found: dict, path: Path = CRITICAL_FILE) -> None:
+    table = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    table[f"{float(lanechange_duration_s):g}"] = found
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(table, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    tmp.replace(path)

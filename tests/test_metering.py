@@ -1,0 +1,146 @@
+"""ALINEA: the law on hand-made occupancies, the signal, the flush, settings, one SUMO run."""
+
+import json
+
+import pytest
+
+from comc_sumo import site
+from comc_sumo.cases import ALINEA, Case
+from comc_sumo.controller.simulator import VehicleState
+from comc_sumo.errors import ComcError
+from comc_sumo.experiment import RunSpec
+from comc_sumo.metering import (
+    AlineaSettings,
+    Meter,
+    alinea_rate,
+    critical_from_log,
+    cycle_s,
+    must_flush,
+    queue_tail,
+    signal_state,
+    write_critical,
+)
+from comc_sumo.scenario import load_scenario, parse_scenario
+
+S = AlineaSettings(o_target_pct=12.0)
+
+
+def test_rate_rises_below_target_falls_above_and_is_clipped():
+    assert alinea_rate(500.0, 10.0, S) == pytest.approx(500.0 + 70.0 * 2.0)
+    assert alinea_rate(500.0, 14.0, S) == pytest.approx(500.0 - 70.0 * 2.0)
+    assert alinea_rate(500.0, 12.0, S) == 500.0
+    assert alinea_rate(850.0, 0.0, S) == S.r_max_vph
+    assert alinea_rate(300.0, 40.0, S) == S.r_min_vph
+
+
+@pytest.mark.parametrize("rate", [240.0, 450.0, 600.0, 900.0])
+def test_the_signal_gives_one_green_per_vehicle_of_the_rate(rate):
+    dt, interval = 0.1, 600.0
+    states = [signal_state(k * dt, 0.0, rate, S.green_s) for k in range(round(interval / dt))]
+    greens = sum(1 for a, b in zip(["r", *states], states, strict=False) if a == "r" and b == "G")
+    assert greens == pytest.approx(rate * interval / 3600.0, abs=1)
+    share = states.count("G") / len(states)
+    assert share == pytest.approx(S.green_s / cycle_s(rate), abs=0.01)
+
+
+def test_queue_and_flush_hysteresis():
+    ramp = [(440.0, 0.0), (434.1, 0.0), (428.2, 0.5), (300.0, 16.0), (90.0, 0.0)]
+    assert queue_tail(ramp) == (3, 428.2)  # the moving vehicle ends the queue
+    assert queue_tail([(300.0, 16.0)]) == (0, None)
+    assert not must_flush(150.0, False, 100.0)
+    assert must_flush(95.0, False, 100.0)
+    assert must_flush(150.0, True, 100.0)  # flushing goes on until the tail is past 200 m
+    assert not must_flush(250.0, True, 100.0)
+    assert not must_flush(None, True, 100.0)
+
+
+class MeterSim:
+    """A fake simulator for the meter: loops and ramp as set by the test."""
+
+    def __init__(self):
+        self.time_s = 0.0
+        self.occupancy = [5.0, 5.0]
+        self.ramp = []
+        self.signals = []
+
+    def lane_states(self, lane_id):
+        return [
+            (f"v{k}", VehicleState(site.RAMP_EDGE, 0, p, v)) for k, (p, v) in enumerate(self.ramp)
+        ]
+
+    def loop_occupancy_pct(self, ids):
+        return self.occupancy
+
+    def loop_counts(self, ids):
+        return [30, 30]
+
+    def set_signal(self, tls, state):
+        self.signals.append((self.time_s, state))
+
+
+def run_meter(meter, sim, seconds):
+    for _ in range(round(seconds / 0.1)):
+        sim.time_s = round(sim.time_s + 0.1, 6)
+        meter.step()
+
+
+def test_meter_follows_the_occupancy_and_flushes_a_long_queue():
+    sim = MeterSim()
+    meter = Meter(sim, S)
+    sim.occupancy = [20.0, 22.0]  # 9 % above target: the rate falls to r_min
+    run_meter(meter, sim, 120.0)
+    assert meter.rate_vph == S.r_min_vph and meter.log[-1]["occupancy_pct"] == 21.0
+    assert {st for _, st in sim.signals} == {"G", "r"}
+    sim.ramp = [(440.0 - 5.87 * k, 0.0) for k in range(60)]  # back to 93.8 m: flush
+    run_meter(meter, sim, 5.0)
+    assert meter.flushing and sim.signals[-1][1] == "G"
+    sim.ramp = sim.ramp[:30]
+    run_meter(meter, sim, 60.0)
+    assert not meter.flushing and meter.log[-1]["queue_vehicles"] == 30
+    assert meter.summary()["meter_flush_intervals"] >= 1
+
+
+def test_settings_are_validated_and_read_from_the_scenario():
+    for bad in ({"k_r_vph_per_pct": -1}, {"r_min_vph": 900, "r_max_vph": 600},
+                {"o_target_pct": 140}, {"r_max_vph": 3000}, {"bogus": 1}):  # fmt: skip
+        with pytest.raises(ComcError) as e:
+            parse_scenario({"name": "x", "demand": {"q_m_vph_per_lane": 2000, "q_r_vph": 300},
+                            "alinea": bad})  # fmt: skip
+        assert "\n" not in str(e.value) and "alinea" in str(e.value)
+    s = parse_scenario({"name": "x", "demand": {"q_m_vph_per_lane": 2000, "q_r_vph": 300},
+                        "alinea": {"o_target_pct": "auto", "interval_s": 40}})  # fmt: skip
+    assert s.alinea.o_target_pct is None and s.alinea.interval_s == 40
+
+
+def test_auto_target_is_the_measured_peak_or_a_clear_error(tmp_path, monkeypatch):
+    rows = [{"occupancy_pct": o + 0.2, "downstream_flow_vph": q}
+            for o, q in [(8, 4000), (11, 4900), (14, 4300)] for _ in range(6)]  # fmt: skip
+    found = critical_from_log(rows)
+    assert found["o_crit_pct"] == 11.5 and found["q_max_vph"] == 4900
+    path = tmp_path / "critical.json"
+    write_critical(5.0, found, path)
+    assert json.loads(path.read_text())["5"]["o_crit_pct"] == 11.5
+    import comc_sumo.metering as m
+
+    monkeypatch.setattr(m, "CRITICAL_FILE", path)
+    assert AlineaSettings().resolved(5.0).o_target_pct == 11.5
+    with pytest.raises(ComcError, match=r"python -m comc_sumo\.critical --lanechange-duration 2"):
+        AlineaSettings().resolved(2.0)
+
+
+def test_the_alinea_case_is_a_case_of_its_own():
+    assert ALINEA.label == "alinea" and Case.parse("alinea") == ALINEA
+    assert ALINEA.is_metered and not ALINEA.is_controlled and ALINEA.study_reference is None
+    with pytest.raises(ComcError):
+        Case.named("alinea").__class__(ALINEA.kind, strategy="predictive")
+
+
+def test_a_short_alinea_run_is_safe_and_counts_everyone(tmp_path):
+    from comc_sumo.single_run import run_one
+
+    scenario = load_scenario("2C")
+    scenario = scenario.__class__(**{**scenario.__dict__, "alinea": S})
+    summary = run_one(RunSpec(scenario, ALINEA, 1, 300.0), tmp_path)
+    assert summary["collisions"] == 0 and summary["teleports"] == 0
+    assert summary["not_inserted"] == 0 and summary["unfinished"] == 0 and summary["valid"]
+    assert summary["meter_o_target_pct"] == 12.0 and summary["table_rows"]["meter.csv"] >= 5
