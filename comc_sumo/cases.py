@@ -115,3 +115,15 @@ def kind_of(label: str) -> CaseKind | None:
         return Case.parse(label).kind
     except ComcError:
         return None
+
+
+def strategy_names(text: str) -> list[str]:
+    """The strategies of a ``--controller`` list, each known and named once."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for name in names or [text]:
+        if name not in STRATEGIES:
+            raise CaseError(f"--controller {name!r}: give one or more of {', '.join(STRATEGIES)}")
+    twice = next((n for n in names if names.count(n) > 1), None)
+    if twice is not None:
+        raise CaseError(f"--controller {text!r} names {twice} twice: give each once")
+    return names

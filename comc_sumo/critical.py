@@ -38,7 +38,6 @@ def build_parser() -> OneLineParser:
     p.add_argument("--lanechange-duration", type=float, default=DEFAULT_LANECHANGE_DURATION_S)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=Path(layout.DEFAULT_OUT) / "critical")
-    p.add_argument("--write", type=Path, default=CRITICAL_FILE, help="where to store it")
     return p
 
 
@@ -68,11 +67,11 @@ def _main(argv: Sequence[str] | None) -> int:
         seeds=args.seeds,
         duration_s=args.duration,
     )
-    write_critical(args.lanechange_duration, found, args.write)
+    write_critical(args.lanechange_duration, found)
     print(
         f"critical occupancy {found['o_crit_pct']:.1f} % (downstream flow "
         f"{found['q_max_vph']:.0f} veh/h) for {args.lanechange_duration:g} s lane changes; "
-        f"wrote {args.write}"
+        f"wrote {CRITICAL_FILE}"
     )
     return 0
 

@@ -10,7 +10,6 @@ and ``grid.png`` (one map per strategy, the study's six demands marked).
 from __future__ import annotations
 
 import logging
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,7 +19,7 @@ import pandas as pd
 
 from comc_sumo import layout
 from comc_sumo.batch import exclusive, run_batch
-from comc_sumo.cases import BASE, Case
+from comc_sumo.cases import BASE, Case, strategy_names
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.controller import STRATEGIES
 from comc_sumo.errors import ComcError
@@ -31,6 +30,7 @@ from comc_sumo.single_run import comc_plan
 
 STUDY = ("1A", "1B", "1C", "2A", "2B", "2C")
 GRID_FILE, GRID_FIGURE = "grid.csv", "grid.png"
+MAX_VALUES = 50  # flows per axis: a finer grid is a typo (and days of runs)
 
 
 def flow_values(text: str, flag: str) -> list[float]:
@@ -38,15 +38,23 @@ def flow_values(text: str, flag: str) -> list[float]:
     try:
         if ":" in text:
             lo, hi, step = (float(v) for v in text.split(":"))
-            if step <= 0 or hi < lo:
+            if step <= 0 or hi < lo or (hi - lo) / step + 1 > MAX_VALUES:
                 raise ValueError
             values = [float(v) for v in np.round(np.arange(lo, hi + step / 2, step), 6)]
         else:
             values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise UsageError(f"{flag} {text!r}: give lo:hi:step or a comma list of veh/h") from None
+        raise UsageError(
+            f"{flag} {text!r}: give lo:hi:step (at most {MAX_VALUES} values) or a comma list "
+            "of veh/h"
+        ) from None
     if not values or any(not (0 < v <= 6000) for v in values):
         raise UsageError(f"{flag} {text!r}: every flow must be in (0, 6000] veh/h")
+    if len(values) > MAX_VALUES:
+        raise UsageError(f"{flag} {text!r}: {len(values)} values; give at most {MAX_VALUES}")
+    twice = next((v for v in values if values.count(v) > 1), None)
+    if twice is not None:
+        raise UsageError(f"{flag} {text!r} gives {twice:g} twice: give each flow once")
     return values
 
 
@@ -94,7 +102,8 @@ def grid_table(summaries: Sequence[dict]) -> pd.DataFrame:
     agg = agg.reset_index()
     base = agg[agg["case"] == BASE.label].set_index(key)["all_delay_s"].rename("base_delay_s")
     agg = agg.join(base, on=key)
-    agg["change_pct"] = 100 * (agg["all_delay_s"] - agg["base_delay_s"]) / agg["base_delay_s"]
+    base_s = agg["base_delay_s"].where(agg["base_delay_s"] > 0)  # no change of nothing
+    agg["change_pct"] = 100 * (agg["all_delay_s"] - base_s) / base_s
     return agg.sort_values([*key, "case"]).reset_index(drop=True)
 
 
@@ -130,10 +139,7 @@ def build_parser() -> OneLineParser:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    strategies = [c.strip() for c in args.controller.split(",") if c.strip()]
-    bad = [s for s in strategies if s not in STRATEGIES] or ([] if strategies else ["(none)"])
-    if bad:
-        raise UsageError(f"--controller {bad[0]!r}: give one or more of {', '.join(STRATEGIES)}")
+    strategies = strategy_names(args.controller)
     if args.seeds < 1 or args.workers < 1:
         raise UsageError("--seeds and --workers must be >= 1")
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
@@ -168,7 +174,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"{len(batch.failed)} run(s) failed; re-running the same command redoes them",
               file=sys.stderr)  # fmt: skip
         return 1
-    return 0 if not math.isnan(table["all_delay_s"].sum()) else 1
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

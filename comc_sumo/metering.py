@@ -1,4 +1,4 @@
-"""ALINEA ramp metering, the field's yardstick (issue 13): the law, the signal, the queue flush.
+"""ALINEA ramp metering, the field's yardstick: the law, the signal, the queue flush.
 
 ALINEA (Papageorgiou, Hadj-Salem and Blosseville, 1991) feeds back the occupancy measured
 downstream of the merge: every control interval T the release rate becomes
@@ -6,8 +6,9 @@ downstream of the merge: every control interval T the release rate becomes
     r(k) = r(k-1) + K_R (o_target - o_out(k-1)),  clipped to [r_min, r_max]
 
 with occupancies in % and K_R = 70 veh/h per % (the published value). The rate is run as one
-vehicle per green: a short green (2 s, one start from the stop line) every 3600 / r seconds,
-red otherwise, so the rate is exact whatever the queue and needs no saturation-flow estimate.
+vehicle per green: a short green (2 s, one start from the stop line) 3600 / r seconds after
+the last one began, red otherwise; a new rate times the next green from the last one, so the
+greens follow the rate whatever the queue, with no saturation-flow estimate.
 The signal stands at the WP (``site.METERED_NET_FILE``), so the storage behind it is CoMC's.
 When the queue reaches back to near the ramp's entry the meter flushes (green) until it has
 shrunk, so the ramp never backs up out of the network. A signal binds every driver, CAV or not.
@@ -120,9 +121,13 @@ def cycle_s(rate_vph: float) -> float:
     return S_PER_H / rate_vph
 
 
-def signal_state(t: float, cycle_start_s: float, rate_vph: float, green_s: float) -> str:
-    """'G' during the green at the start of each cycle, 'r' for the rest."""
-    return "G" if (t - cycle_start_s) % cycle_s(rate_vph) < green_s - 1e-9 else "r"
+def green_start(t: float, last_green_s: float, rate_vph: float) -> bool:
+    """A new green begins now: one cycle of the present rate after the last one began."""
+    return t - last_green_s >= cycle_s(rate_vph) - 1e-9
+
+
+def in_green(t: float, last_green_s: float, green_s: float) -> bool:
+    return t - last_green_s < green_s - 1e-9
 
 
 def must_flush(queue_tail_pos_m: float | None, flushing: bool, flush_pos_m: float) -> bool:
@@ -135,14 +140,11 @@ def must_flush(queue_tail_pos_m: float | None, flushing: bool, flush_pos_m: floa
 
 
 def queue_tail(ramp: list[tuple[float, float]]) -> tuple[int, float | None]:
-    """Of (position, speed) on the ramp up to the stop line: how many stand in the queue
-    from the stop line back, and where its last vehicle is (None: no queue)."""
-    tail, n = None, 0
-    for pos, speed in sorted(ramp, reverse=True):
-        if speed >= HALT_SPEED_MPS:
-            break
-        tail, n = pos, n + 1
-    return n, tail
+    """Of (position, speed) on the ramp up to the stop line: how many vehicles stand, and
+    where the one furthest upstream stands (None: nobody). While a flush lets the queue's
+    front move, its back still stands: the flush lasts until the back has moved up."""
+    halted = [pos for pos, speed in ramp if speed < HALT_SPEED_MPS]
+    return len(halted), (min(halted) if halted else None)
 
 
 def critical_occupancy(lanechange_duration_s: float) -> dict:
@@ -183,7 +185,7 @@ class Meter:
         self.rate_vph = settings.r_max_vph  # start open: nothing is measured yet
         self.flushing = False
         self.log: list[dict] = []
-        self._cycle_start = 0.0
+        self._last_green = -math.inf
         self._state = ""
         self._next_control = settings.interval_s
         self._green_steps = self._steps = 0
@@ -199,8 +201,12 @@ class Meter:
         self._flushed |= self.flushing
         if t + 1e-9 >= self._next_control:
             self._control(t)
-        open_ = self.s.hold_green or self.flushing
-        state = "G" if open_ else signal_state(t, self._cycle_start, self.rate_vph, self.s.green_s)
+        if self.s.hold_green or self.flushing:
+            state = "G"
+        else:
+            if green_start(t, self._last_green, self.rate_vph):
+                self._last_green = t
+            state = "G" if in_green(t, self._last_green, self.s.green_s) else "r"
         if state != self._state:
             self.sim.set_signal(site.METER_TLS, state)
             self._state = state
@@ -212,9 +218,7 @@ class Meter:
         o_out = sum(occupancy) / len(occupancy)
         flow = sum(self.sim.loop_counts(self.loops)) * S_PER_H / self.s.interval_s
         if not self.s.hold_green:
-            rate = alinea_rate(self.rate_vph, o_out, self.s)
-            if rate != self.rate_vph:
-                self.rate_vph, self._cycle_start = rate, t  # the new cycle starts now
+            self.rate_vph = alinea_rate(self.rate_vph, o_out, self.s)
         self.log.append(
             {
                 "time_s": t,
@@ -267,7 +271,11 @@ def critical_from_log(rows: list[dict], min_samples: int = 5) -> dict:
 
 
 def write_critical(lanechange_duration_s: float, found: dict, path: Path = CRITICAL_FILE) -> None:
-    table = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    """Store a measured critical occupancy beside the others (atomically)."""
+    try:
+        table = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    except ValueError as exc:
+        raise ParameterError(f"{path} is corrupt ({exc}): delete it and measure again") from None
     table[f"{float(lanechange_duration_s):g}"] = found
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(table, indent=2, sort_keys=True) + "\n", encoding="utf-8")

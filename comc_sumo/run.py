@@ -17,7 +17,7 @@ import pandas as pd
 
 from comc_sumo import layout
 from comc_sumo.batch import DaskExecutor, exclusive, run_batch
-from comc_sumo.cases import KINDS, Case
+from comc_sumo.cases import KINDS, Case, strategy_names
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.controller import PLAN_MODES, STRATEGIES
 from comc_sumo.errors import ComcError
@@ -170,10 +170,7 @@ def _cases(args) -> list[Case]:
     kinds = [c.strip() for c in args.cases.split(",") if c.strip()]
     if not kinds:
         raise UsageError(f"--cases {args.cases!r}: give one or more of {', '.join(KINDS)}")
-    strategies = [c.strip() for c in args.controller.split(",") if c.strip()]
-    for name in strategies or [args.controller]:
-        if name not in STRATEGIES:
-            raise UsageError(f"--controller {name!r}: give one or more of {', '.join(STRATEGIES)}")
+    strategies = strategy_names(args.controller)
     cases = [
         Case.named(k, args.plan, name)
         for k in kinds
@@ -245,6 +242,9 @@ def _specs(args) -> list[RunSpec]:
         for s, c in variants
         for k in _seeds(args, s)
     ]
+    for spec in specs:
+        if spec.case.is_metered:
+            spec.meter_settings()  # a target that cannot be resolved: refused up front
     _once_each(
         [str(spec.folder(Path())) for spec in specs],
         "two runs of this command would share the folder",

@@ -194,17 +194,9 @@ def plain_xml(metered: bool = False) -> dict[str, str]:
             + (f">\n{body}\n    </edge>" if body else "/>")
         )
     ramp_to, ramp_m = node_of[MP_X], RAMP_M
-    if metered:  # the stop line at the WP, on the straight ramp
-        share = (RAMP_M - WP_TO_MP_M) / RAMP_M
-        nodes.append(
-            f'    <node id="{METER_TLS}" x="{MP_X - WP_TO_MP_M:.2f}" y="{-40.0 * (1 - share):.2f}" '
-            'type="traffic_light"/>'
-        )
+    if metered:
         ramp_to, ramp_m = METER_TLS, RAMP_M - WP_TO_MP_M
-        edges.append(
-            f'    <edge id="{METER_EDGE}" from="{METER_TLS}" to="{node_of[MP_X]}" numLanes="1" '
-            f'speed="{ramp_mps:.4f}" length="{WP_TO_MP_M:.2f}"/>'
-        )
+        _add_meter(nodes, edges, node_of[MP_X], ramp_mps)
     edges.append(
         f'    <edge id="{RAMP_EDGE}" from="ramp_start" to="{ramp_to}" numLanes="1" '
         f'speed="{ramp_mps:.4f}" length="{ramp_m:.2f}"/>'
@@ -241,6 +233,20 @@ def plain_xml(metered: bool = False) -> dict[str, str]:
         )
 
     return {"nod": doc("nodes", nodes), "edg": doc("edges", edges), "con": doc("connections", cons)}
+
+
+def _add_meter(nodes: list[str], edges: list[str], mp_node: str, ramp_mps: float) -> None:
+    """The meter's traffic-light node at the WP, on the straight ramp, and the ramp's last
+    260 m from it to MP."""
+    share = (RAMP_M - WP_TO_MP_M) / RAMP_M
+    nodes.append(
+        f'    <node id="{METER_TLS}" x="{MP_X - WP_TO_MP_M:.2f}" y="{-40.0 * (1 - share):.2f}" '
+        'type="traffic_light"/>'
+    )
+    edges.append(
+        f'    <edge id="{METER_EDGE}" from="{METER_TLS}" to="{mp_node}" numLanes="1" '
+        f'speed="{ramp_mps:.4f}" length="{WP_TO_MP_M:.2f}"/>'
+    )
 
 
 def _nodes() -> list[tuple[int, float]]:

@@ -10,7 +10,7 @@ from comc_sumo.plots import plot_demand_grid
 def test_flow_values_ranges_and_lists():
     assert grid.flow_values("1600:1800:100", "--q-m") == [1600.0, 1700.0, 1800.0]
     assert grid.flow_values("200,500", "--q-r") == [200.0, 500.0]
-    for bad in ("1800:1600:100", "0,100", "a", "100:200:0", "7000"):
+    for bad in ("1800:1600:100", "0,100", "a", "100:200:0", "7000", "1600:2300:0.001", "200,200"):
         with pytest.raises(UsageError):
             grid.flow_values(bad, "--q-m")
 

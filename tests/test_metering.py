@@ -1,6 +1,7 @@
 """ALINEA: the law on hand-made occupancies, the signal, the flush, settings, one SUMO run."""
 
 import json
+import math
 
 import pytest
 
@@ -15,9 +16,10 @@ from comc_sumo.metering import (
     alinea_rate,
     critical_from_log,
     cycle_s,
+    green_start,
+    in_green,
     must_flush,
     queue_tail,
-    signal_state,
     write_critical,
 )
 from comc_sumo.scenario import load_scenario, parse_scenario
@@ -33,19 +35,36 @@ def test_rate_rises_below_target_falls_above_and_is_clipped():
     assert alinea_rate(300.0, 40.0, S) == S.r_min_vph
 
 
-@pytest.mark.parametrize("rate", [240.0, 450.0, 600.0, 900.0])
-def test_the_signal_gives_one_green_per_vehicle_of_the_rate(rate):
-    dt, interval = 0.1, 600.0
-    states = [signal_state(k * dt, 0.0, rate, S.green_s) for k in range(round(interval / dt))]
-    greens = sum(1 for a, b in zip(["r", *states], states, strict=False) if a == "r" and b == "G")
-    assert greens == pytest.approx(rate * interval / 3600.0, abs=1)
-    share = states.count("G") / len(states)
-    assert share == pytest.approx(S.green_s / cycle_s(rate), abs=0.01)
+def test_the_signal_program_gives_the_computed_rate_over_each_interval():
+    """The meter as SUMO runs it, rate changes included: greens per interval = r T / 3600."""
+    sim = MeterSim()
+    meter = Meter(sim, S)
+    run_meter(meter, sim, S.interval_s)
+    for occupancy in (20.0, 15.0, 14.0, 9.0, 5.0, 12.0):  # the rate moves every interval
+        sim.occupancy = [occupancy, occupancy]
+        rate = meter.rate_vph  # set at the start of this interval
+        before = sum(st == "G" for _, st in sim.signals)
+        run_meter(meter, sim, S.interval_s)
+        greens = sum(st == "G" for _, st in sim.signals) - before
+        assert greens == pytest.approx(rate * S.interval_s / 3600, abs=1), (occupancy, rate)
+    assert len({r["rate_vph"] for r in meter.log}) >= 4
+
+
+@pytest.mark.parametrize("rate", [240.0, 450.0, 900.0])
+def test_one_green_per_cycle_of_the_rate(rate):
+    last, greens, share = -math.inf, 0, 0
+    for k in range(6000):  # 10 min at 0.1 s
+        t = k * 0.1
+        if green_start(t, last, rate):
+            last, greens = t, greens + 1
+        share += in_green(t, last, S.green_s)
+    assert greens == pytest.approx(rate * 600 / 3600, abs=1)
+    assert share / 6000 == pytest.approx(S.green_s / cycle_s(rate), abs=0.01)
 
 
 def test_queue_and_flush_hysteresis():
-    ramp = [(440.0, 0.0), (434.1, 0.0), (428.2, 0.5), (300.0, 16.0), (90.0, 0.0)]
-    assert queue_tail(ramp) == (3, 428.2)  # the moving vehicle ends the queue
+    ramp = [(440.0, 16.0), (434.1, 0.0), (428.2, 0.5), (300.0, 16.0), (90.0, 0.0)]
+    assert queue_tail(ramp) == (3, 90.0)  # the front moves (a flush): the back still stands
     assert queue_tail([(300.0, 16.0)]) == (0, None)
     assert not must_flush(150.0, False, 100.0)
     assert must_flush(95.0, False, 100.0)

@@ -91,7 +91,7 @@ def closed_run_to_let_go(
     """
     if not scan.blocked:
         return ()
-    run = tuple(v for v, _ in scan.queue if v not in claimed) + scan.approaching
+    run = tuple(v for v in (*(v for v, _ in scan.queue), *scan.approaching) if v not in claimed)
     if run and (len(run) < min_platoon or cycle_running):
         return run
     return ()

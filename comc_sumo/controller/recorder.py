@@ -80,6 +80,7 @@ def cycle_row(c: Cycle, watch_changes: bool) -> dict:
         "t_pass_d_star_s": c.t_pass_d_star,
         "t_release_s": c.t_release,
         "t_f_target_s": a.t_f_target,
+        "t_f_target_adapted_s": c.t_f_target,
         "t_f_mp_s": c.t_f_mp,
         "t_l_mp_s": c.t_l_mp,
         "gap_pred_request_s": a.t_f_target - a.t_l_pred,
@@ -111,8 +112,8 @@ def member_table(cycles: Sequence[Cycle]) -> pd.DataFrame:
             "t_due_s": c.t_due,
             "t_request_s": c.t_request,
             "t_release_s": c.t_release,
-            # the reference's start, or later for a member launched when it came to rest
-            "t_launch_s": max(m.ref.t0, m.t_launched),
+            # the reference's start, or, for a member launched when it came to rest, then
+            "t_launch_s": max(m.ref.t0, m.t_launched) if m.launched_late else m.ref.t0,
             "x_start_m": m.x_start,
             "t_due_mp_s": m.t_due_mp,
             "t_merge_s": m.t_merge,

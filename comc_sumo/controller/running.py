@@ -115,12 +115,13 @@ class CycleRunner:
         need = dec.gap_needed_at(t_l, k, c.plan, self.cfg.appointment_margin_s)
         if t_f_pred >= need - dec.ADAPT_DEADBAND_S:
             return t_f_pred
-        c.f_adaptations += 1
         if c.f_ref is None:  # not braking yet: brake earlier
             c.t_f_target = need
+            c.f_adaptations += 1
             return need
         rate = self.cfg.speed_change_rate_mps2
         v_new = dec.speed_to_arrive(t, x_f, st.speed_mps, site.MP_X, need, c.plan.v_c_mps, rate)
+        c.f_adaptations += v_new < c.f_ref.v(t) - dec.MIN_SPEED_MPS  # slower, not only again
         c.f_ref = speed_change(t, x_f, st.speed_mps, v_new, rate)
         return c.f_ref.time_at(site.MP_X)
 
@@ -173,6 +174,7 @@ class CycleRunner:
             if st.speed_mps < dec.QUEUE_SPEED_MPS:
                 c.pending.pop(0)
                 self._launch(c, t, k, veh, st, due)
+                c.members[-1].launched_late = True
                 continue
             run_up = dec.run_up_s(x, site.MP_X, c.plan.v_c_mps, self.a_launch)
             if t - shift_s <= due - run_up + dec.LATE_LAUNCH_S:
@@ -277,7 +279,11 @@ class CycleRunner:
 
     # -- every way out ---------------------------------------------------------------------
     def end(self, c: Cycle, ending: Ending, t: float) -> bool:
-        """End the cycle: lift the ban, release F, hand back every member; returns False."""
+        """End the cycle: lift the ban, release F, hand back every member; returns False.
+        Members still coming (never launched) stay queued for the next cycle."""
+        c.deferred += len(c.pending)
+        c.n_released -= len(c.pending)
+        c.pending.clear()
         self.commands.lift_ban(c.banned)
         if self.sim.state(c.facilitating) is not None:
             self.commands.release_facilitating(c.facilitating, c.lc_mode_before)

@@ -108,6 +108,7 @@ class Member:
     t_due_mp: float
     t_registered: float = math.nan  # when it joined the queue at the WP
     t_launched: float = math.nan  # when it was taken onto its trajectory
+    launched_late: bool = False  # it was still coming at the release and launched on stopping
     merged: bool = False
     failed: bool = False
     t_merge: float = math.nan
