@@ -38,7 +38,7 @@ from comc_sumo.controller.state import (
     PlanInUse,
     RampBook,
 )
-from comc_sumo.controller.strategy import DEFAULT_STRATEGY, strategy_named
+from comc_sumo.controller.strategy import DEFAULT_STRATEGY, Strategy, strategy_named
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import KMH_PER_MPS, ModelParams
 from comc_sumo.plan import Plan
@@ -253,26 +253,9 @@ class CoMCController:
 
     def _joining(self, t: float, queue: Queue) -> Queue:
         """The approaching vehicles (within announce range) a request may count on."""
-        wp_x = site.mainline_x(site.RAMP_EDGE, self.cfg.wp_pos_m)
-        near = [
-            (veh, st)
-            for veh, st in self._approaching
-            if wp_x - site.mainline_x(st.edge, st.pos_m) <= self.cfg.announce_range_m
-        ]
-        if not near:
-            return []
-        tail = queue[-1][1]
-        k = self.strategy.request.joining(
-            t,
-            len(queue),
-            site.mainline_x(tail.edge, tail.pos_m),
-            [(site.mainline_x(st.edge, st.pos_m), st.speed_mps) for _, st in near],
-            self.active,
-            self.cfg,
-            self.a_launch,
-            site.MP_X,
+        return joining_vehicles(
+            self.strategy, t, queue, self._approaching, self.active, self.cfg, self.a_launch
         )
-        return near[:k]
 
     def _let_go(self, veh: str) -> None:
         self.commands.let_go(veh)
@@ -393,3 +376,36 @@ class CoMCController:
             "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
             **self.activation.summary(self._t_end),
         }
+
+
+def joining_vehicles(
+    strategy: Strategy,
+    t: float,
+    queue: Queue,
+    approaching: Queue,
+    plan: PlanInUse,
+    cfg: ControllerConfig,
+    a_launch: float,
+) -> Queue:
+    """Of the CAVs moving up behind the queue, those within announce range that the
+    strategy's request counts on (none for ``paper``)."""
+    wp_x = site.mainline_x(site.RAMP_EDGE, cfg.wp_pos_m)
+    near = [
+        (veh, st)
+        for veh, st in approaching
+        if wp_x - site.mainline_x(st.edge, st.pos_m) <= cfg.announce_range_m
+    ]
+    if not near:
+        return []
+    tail = queue[-1][1]
+    k = strategy.request.joining(
+        t,
+        len(queue),
+        site.mainline_x(tail.edge, tail.pos_m),
+        [(site.mainline_x(st.edge, st.pos_m), st.speed_mps) for _, st in near],
+        plan,
+        cfg,
+        a_launch,
+        site.MP_X,
+    )
+    return near[:k]
