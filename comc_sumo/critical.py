@@ -24,7 +24,13 @@ from comc_sumo.cases import ALINEA
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import DEFAULT_LANECHANGE_DURATION_S, RunSpec
-from comc_sumo.metering import CRITICAL_FILE, critical_from_log, write_critical
+from comc_sumo.grid import check_durations
+from comc_sumo.metering import (
+    CRITICAL_FILE,
+    critical_from_log,
+    critical_occupancy,
+    write_critical,
+)
 from comc_sumo.scenario import load_scenario
 
 PROG = "python -m comc_sumo.critical"
@@ -45,6 +51,9 @@ def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     if args.seeds < 1 or args.workers < 1:
         raise UsageError("--seeds and --workers must be >= 1")
+    check_durations(args)
+    if args.scenario == "all" or "," in args.scenario:
+        raise UsageError(f"--scenario {args.scenario!r}: give one scenario, whose base breaks down")
     s = load_scenario(args.scenario)
     open_meter = dataclasses.replace(s.alinea, hold_green=True)
     s = dataclasses.replace(s, name=f"{s.name}-meter-open", alinea=open_meter)
@@ -67,6 +76,11 @@ def _main(argv: Sequence[str] | None) -> int:
         seeds=args.seeds,
         duration_s=args.duration,
     )
+    try:
+        before = critical_occupancy(args.lanechange_duration)
+        print(f"replacing the entry measured by: {before.get('command')}", file=sys.stderr)
+    except ComcError:
+        pass  # the first measurement for this duration
     write_critical(args.lanechange_duration, found)
     print(
         f"critical occupancy {found['o_crit_pct']:.1f} % (downstream flow "

@@ -23,7 +23,13 @@ from comc_sumo.cases import BASE, Case, strategy_names
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.controller import STRATEGIES
 from comc_sumo.errors import ComcError
-from comc_sumo.experiment import DEFAULT_LANECHANGE_DURATION_S, RunSpec
+from comc_sumo.experiment import (
+    DEFAULT_LANECHANGE_DURATION_S,
+    MAX_DURATION_S,
+    MAX_LANECHANGE_DURATION_S,
+    MIN_DURATION_S,
+    RunSpec,
+)
 from comc_sumo.plots import plot_demand_grid
 from comc_sumo.scenario import Scenario, load_scenario, parse_scenario
 from comc_sumo.single_run import comc_plan
@@ -48,8 +54,8 @@ def flow_values(text: str, flag: str) -> list[float]:
             f"{flag} {text!r}: give lo:hi:step (at most {MAX_VALUES} values) or a comma list "
             "of veh/h"
         ) from None
-    if not values or any(not (0 < v <= 6000) for v in values):
-        raise UsageError(f"{flag} {text!r}: every flow must be in (0, 6000] veh/h")
+    if not values or any(not (0 < v <= 6000) or v != int(v) for v in values):
+        raise UsageError(f"{flag} {text!r}: every flow must be a whole number in 1-6000 veh/h")
     if len(values) > MAX_VALUES:
         raise UsageError(f"{flag} {text!r}: {len(values)} values; give at most {MAX_VALUES}")
     twice = next((v for v in values if values.count(v) > 1), None)
@@ -115,6 +121,16 @@ def study_demands() -> dict[str, tuple[float, float]]:
     return out
 
 
+def check_durations(args) -> None:
+    """Durations in range, named by their flag, before anything is run or printed."""
+    if not (MIN_DURATION_S <= args.duration <= MAX_DURATION_S):
+        raise UsageError(f"--duration {args.duration:g}: give {MIN_DURATION_S:g} to "
+                         f"{MAX_DURATION_S:g} s")  # fmt: skip
+    if not (0 <= args.lanechange_duration <= MAX_LANECHANGE_DURATION_S):
+        raise UsageError(f"--lanechange-duration {args.lanechange_duration:g}: give 0 to "
+                         f"{MAX_LANECHANGE_DURATION_S:g} s")  # fmt: skip
+
+
 def build_parser() -> OneLineParser:
     names = ",".join(STRATEGIES)
     p = OneLineParser(
@@ -143,6 +159,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.seeds < 1 or args.workers < 1:
         raise UsageError("--seeds and --workers must be >= 1")
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
+    check_durations(args)
     cells, skipped = feasible_cells(q_ms, q_rs, args.duration)
     if not cells:
         raise UsageError(

@@ -35,6 +35,19 @@ HALT_SPEED_MPS = 1.39  # SUMO's halting threshold (5 km/h): a vehicle below it i
 LOOP_PREFIX = "alinea_out"
 
 
+# bounds of the settings: a control interval of whole steps that fits many times in a run,
+# a green that one vehicle can use, a gain within a few orders of the published one
+RANGES = (
+    ("interval_s", 10.0, 600.0),
+    ("green_s", 1.0, 10.0),
+    ("k_r_vph_per_pct", 1.0, 1000.0),
+)
+METER_COLUMNS = (
+    "time_s", "occupancy_pct", "o_target_pct", "downstream_flow_vph", "rate_vph",
+    "green_share", "queue_vehicles", "flushed",
+)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class AlineaSettings:
     """The meter's parameters (scenario table ``[alinea]``), validated on creation."""
@@ -59,6 +72,10 @@ class AlineaSettings:
                 continue
             elif not (is_number(v) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"alinea.{f.name} = {v!r} must be a number > 0")
+        for name, lo, hi in RANGES:
+            v = getattr(self, name)
+            if not (lo <= v <= hi):
+                raise ParameterError(f"alinea.{name} = {v!r}: give {lo:g} to {hi:g}")
         if self.o_target_pct is not None and not (0 < self.o_target_pct < 100):
             raise ParameterError(f"alinea.o_target_pct = {self.o_target_pct!r}: give 0-100 %")
         if not self.r_min_vph < self.r_max_vph:
@@ -72,10 +89,12 @@ class AlineaSettings:
                 f"{self.green_s:g} s green (one vehicle per green): give at most "
                 f"{S_PER_H / (self.green_s + 1):.0f} veh/h"
             )
-        if not self.flush_pos_m < site.RAMP_M - site.WP_TO_MP_M:
+        stop_line_m = site.RAMP_M - site.WP_TO_MP_M
+        if not 2 * self.flush_pos_m < stop_line_m:
             raise ParameterError(
-                f"alinea.flush_pos_m = {self.flush_pos_m:g} must lie before the stop line "
-                f"({site.RAMP_M - site.WP_TO_MP_M:g} m along the ramp)"
+                f"alinea.flush_pos_m = {self.flush_pos_m:g}: a flush lasts until the queue ends "
+                f"twice as far from the ramp's start, which must lie before the stop line "
+                f"({stop_line_m:g} m along the ramp): give less than {stop_line_m / 2:g} m"
             )
         if self.detector_m >= site.DOWNSTREAM_M - 150.0:
             raise ParameterError(
@@ -85,15 +104,20 @@ class AlineaSettings:
 
     @classmethod
     def from_table(cls, table: dict[str, Any], where: str) -> AlineaSettings:
-        known = {f.name for f in fields(cls)}
+        known = {f.name for f in fields(cls)} - {"hold_green"}  # the critical measure's own
         unknown = sorted(set(table) - known)
         if unknown:
             raise ParameterError(
                 f"{where}: [alinea] has no key {unknown[0]!r}; known: {', '.join(sorted(known))}"
             )
         values = dict(table)
-        if values.get("o_target_pct") == "auto":
+        target = values.get("o_target_pct")
+        if target == "auto":
             values["o_target_pct"] = None
+        elif isinstance(target, str):
+            raise ParameterError(
+                f'{where}: alinea.o_target_pct = {target!r}: give a number of % or "auto"'
+            )
         try:
             return cls(**values)
         except ParameterError as exc:

@@ -26,6 +26,7 @@ from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import made_by, package_version
+from comc_sumo.metering import METER_COLUMNS
 from comc_sumo.params import KMH_PER_MPS, kmh_to_mps
 from comc_sumo.scenario import MEASURES, parse_scenario
 from comc_sumo.session import sumo_version
@@ -469,7 +470,12 @@ def write_report(out: Path) -> pd.DataFrame:
             plot_delay_changes(table, out / name, case, BASE.label)
     for scenario, rows in runs[runs["case"] == ALINEA.label].groupby("scenario"):
         first = rows.sort_values("seed").iloc[0]  # the meter of one run, its lowest seed
-        meter_log = read_table(Path(first["folder"]) / layout.METER_FILE)
+        path = Path(first["folder"]) / layout.METER_FILE
+        try:
+            meter_log = read_table(path)[list(METER_COLUMNS)]
+        except (ComcError, KeyError) as exc:
+            _logger.warning(f"no meter figure for {scenario}: {path} is unreadable ({exc})")
+            continue
         plot_meter(meter_log, f"{scenario}, seed {first['seed']}", out / f"meter_{scenario}.png")
     write_sweep(out, runs)
     return table

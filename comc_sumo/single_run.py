@@ -259,7 +259,8 @@ def _meter_outputs(meter: metering.Meter | None, folder: Path, rows: dict[str, i
     """The meter's log per control interval (its row count into ``rows``); summary keys."""
     if meter is None:
         return {}
-    rows[layout.METER_FILE] = _write_table(pd.DataFrame(meter.log), folder / layout.METER_FILE)
+    log = pd.DataFrame(meter.log, columns=list(metering.METER_COLUMNS))
+    rows[layout.METER_FILE] = _write_table(log, folder / layout.METER_FILE)
     return meter.summary()
 
 
