@@ -127,7 +127,7 @@ def label_settings(runs: pd.DataFrame) -> pd.DataFrame:
         if rows["setting"].nunique() < 2:
             continue
         identities = rows.drop_duplicates("setting")[["setting", "identity"]]
-        keys = sorted({k for i in identities["identity"] for k in i} - {"seed", "case"})
+        keys = sorted({k for i in identities["identity"] for k in i} - {"seed", "case", "meter"})
         varying = [k for k in keys if len({repr(i.get(k)) for i in identities["identity"]}) > 1]
         labels = {
             st: f"{name} [" + ", ".join(f"{k} {ident.get(k)}" for k in varying) + "]"
@@ -476,7 +476,10 @@ def write_report(out: Path) -> pd.DataFrame:
         except (ComcError, KeyError) as exc:
             _logger.warning(f"no meter figure for {scenario}: {path} is unreadable ({exc})")
             continue
-        plot_meter(meter_log, f"{scenario}, seed {first['seed']}", out / f"meter_{scenario}.png")
+        name = first["scenario_name"]  # a file name; another setting of it gets its digest
+        if scenario != name:
+            name = f"{name}-{first['setting'][:8]}"
+        plot_meter(meter_log, f"{scenario}, seed {first['seed']}", out / f"meter_{name}.png")
     write_sweep(out, runs)
     return table
 
