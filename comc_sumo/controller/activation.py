@@ -10,6 +10,7 @@ from the demand, which CoMC does not change. The rule and its numbers: ``docs/st
 from __future__ import annotations
 
 from collections import deque
+from typing import TYPE_CHECKING
 
 from comc_sumo import site
 from comc_sumo.controller.decisions import TIME_EPS_S, activation_next, merge_area_delay_cost
@@ -17,6 +18,9 @@ from comc_sumo.controller.simulator import Simulator
 from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H
 from comc_sumo.plan import Plan
+
+if TYPE_CHECKING:
+    from comc_sumo.controller.core import ControllerConfig
 
 # the measured stretch: where the base's merging delay accrues (speed contours)
 STRETCH_FROM_X = site.MP_X - 200.0
@@ -145,9 +149,16 @@ class WherePays:
                 "activation_switches": len(self.log)}  # fmt: skip
 
 
-def make_activation(kind: str, plan: Plan, v_o_mps: float, **settings: float):
+def make_activation(kind: str, plan: Plan, v_o_mps: float, cfg: ControllerConfig):
+    """The activation a strategy names, with the controller's settings."""
     if kind == "always":
         return AlwaysOn()
     if kind == "where-pays":
-        return WherePays(plan, v_o_mps, **settings)
+        return WherePays(
+            plan,
+            v_o_mps,
+            window_s=cfg.activation_window_s,
+            band=cfg.activation_band,
+            max_clear_s=cfg.max_hold_s,
+        )
     raise ValueError(f"unknown activation {kind!r}")

@@ -123,20 +123,7 @@ class CoMCController:
             min_rho=cfg.min_rho,
         )
         self.commands = Commands(sim, params, cfg.lc_assertive)
-        self.activation = make_activation(
-            self.strategy.activation,
-            plan,
-            params.v_o_mps,
-            **(
-                {
-                    "window_s": cfg.activation_window_s,
-                    "band": cfg.activation_band,
-                    "max_clear_s": cfg.max_hold_s,
-                }
-                if self.strategy.activation != "always"
-                else {}
-            ),
-        )
+        self.activation = make_activation(self.strategy.activation, plan, params.v_o_mps, cfg)
         self.recorder = Recorder()
         self.counters = Counters()
         self.cycle: Cycle | None = None
