@@ -16,7 +16,7 @@ import os
 import shutil
 import signal
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -115,6 +115,7 @@ def run_batch(
     keep_sumo_output: bool = False,
     executor=None,
     log=_logger.info,
+    while_waiting: Callable[[], object] | None = None,
 ) -> BatchResult:
     """Run every spec, one SUMO per process; skip complete runs unless ``force``.
 
@@ -122,6 +123,10 @@ def run_batch(
     ``concurrent.futures`` pool, a ``dask.distributed.Client``); by default a local process
     pool of ``workers`` (or this process when ``workers == 1``). A run that raises is
     reported, its logs kept beside the results, and the others carry on.
+
+    ``while_waiting``: work for this process while the runs simulate (the CLI loads its
+    report's plotting modules). With it, a one-worker batch runs in one forked worker
+    process instead of this one, so the two overlap on a second core.
     """
     if executor is None:
         _remove_dead_tmp_folders(out_root, log)
@@ -142,25 +147,42 @@ def run_batch(
             failed.append(_failure(specs[i], out_root, exc))
             progress.failed(failed[-1])
 
-    if executor is None and (workers <= 1 or len(todo) <= 1):
+    inline = executor is None and (workers <= 1 or len(todo) <= 1)
+    if inline and (while_waiting is None or not todo):
         for i in todo:
             settle(i, lambda i=i: _run_task(specs[i], out_root, keep_sumo_output))
     else:
+        jobs = [(i, specs[i]) for i in todo]
+        pool_workers = 1 if inline else workers
         _run_in_pool(
-            executor, workers, [(i, specs[i]) for i in todo], out_root, keep_sumo_output, settle
+            executor, pool_workers, jobs, out_root, keep_sumo_output, settle, while_waiting
         )
+    if while_waiting is not None and not todo:
+        while_waiting()
     return BatchResult([summaries[i] for i in sorted(summaries)], failed)
 
 
-def _run_in_pool(executor, workers: int, jobs, out_root: Path, keep: bool, settle) -> None:
+def _run_in_pool(
+    executor, workers: int, jobs, out_root: Path, keep: bool, settle, while_waiting=None
+) -> None:
     """Submit (index, spec) jobs to the executor (default: a local process pool of
-    ``workers``) and settle each as it finishes; Ctrl-C stops a local pool's workers."""
+    ``workers``) and settle each as it finishes; Ctrl-C stops a local pool's workers.
+
+    Local workers are spawned (fresh interpreters), except a single one beside
+    ``while_waiting``: it is forked, so it starts with this process's modules loaded
+    (this process has no SUMO open: libsumo is started only inside a run)."""
     own = executor is None
-    pool = executor or ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=_ignore_sigint
-    )
+    if own:
+        method = "fork" if workers == 1 and while_waiting is not None else "spawn"
+        pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=get_context(method), initializer=_ignore_sigint
+        )
+    else:
+        pool = executor
     try:
         futures = {pool.submit(_run_task, spec, out_root, keep): i for i, spec in jobs}
+        if while_waiting is not None:
+            while_waiting()
         for future in _as_completed(futures):
             settle(futures[future], future.result)
     except BaseException:

@@ -273,6 +273,7 @@ def _run_and_report(args, specs: list[RunSpec]) -> int:
             force=args.force,
             keep_sumo_output=args.keep_sumo_output,
             executor=executor,
+            while_waiting=_load_plotting,
         )
     finally:
         if executor is not None:
@@ -298,6 +299,11 @@ def _run_and_report(args, specs: list[RunSpec]) -> int:
         )
         return 1
     return 0
+
+
+def _load_plotting() -> None:
+    """The report's figures need matplotlib, slow to import: it loads while SUMO runs."""
+    import comc_sumo.plots  # noqa: F401
 
 
 def _check_writable(out: Path) -> None:

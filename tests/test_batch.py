@@ -92,6 +92,30 @@ def test_parallel_equals_serial(uninterrupted, tmp_path):
             assert (spec.folder(tmp_path) / name).read_bytes() == serial.read_bytes(), name
 
 
+def test_one_worker_beside_other_work_runs_forked_and_gives_the_same_results(
+    uninterrupted, tmp_path
+):
+    """The CLI loads its plotting while a one-worker batch simulates in a forked process."""
+    _, clean = uninterrupted
+    calls = []
+
+    def batch():
+        return run_batch(
+            specs()[:2],
+            tmp_path,
+            workers=1,
+            log=lambda _: None,
+            while_waiting=lambda: calls.append(1),
+        )
+
+    first = batch()
+    assert calls == [1] and not first.failed
+    assert stable(first.summaries) == stable(clean.summaries[:2])
+    assert not list(tmp_path.glob("**/.seed-*"))  # no temporary folders left
+    assert stable(batch().summaries) == stable(first.summaries)  # all skipped: still called
+    assert calls == [1, 1]
+
+
 def test_cli_exits_non_zero_and_names_the_failed_run(tmp_path, capsys, monkeypatch):
     def crash(spec, cfg):
         raise RuntimeError("SUMO said no")
