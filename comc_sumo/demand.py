@@ -23,7 +23,7 @@ import numpy as np
 
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import S_PER_H
-from comc_sumo.site import MAINLINE_ROUTE, METERED_RAMP_ROUTE, RAMP_ROUTE
+from comc_sumo.site import Site
 from comc_sumo.vehicles import (
     CAV_TYPE_ID,
     HUMAN_DEFAULT,
@@ -106,12 +106,13 @@ def write_routes(
     arrivals: list[Arrival],
     vtype: VehicleType,
     path: Path,
+    site: Site,
     human: VehicleType = HUMAN_DEFAULT,
     *,
     metered: bool = False,
 ) -> Path:
-    """The route file (gzip if the name ends in .gz). Departures are written to 1 ms.
-    ``metered``: the ramp route of the metered network (``site.METERED_NET_FILE``).
+    """The route file (gzip if the name ends in .gz) of the site's two paths. Departures are
+    written to 1 ms. ``metered``: the ramp route of the site's metered network.
 
     ``vtype`` is the CAV, ``human`` the human-driven type, written only if some arrival is one;
     the CAV's queue type (``VehicleType.queue_type``) is there for the controller to switch to.
@@ -120,14 +121,14 @@ def write_routes(
     permanent entry queue (sumo-notes). A vehicle that cannot be inserted safely at its time
     waits and is inserted as soon as it can (insertion delay, measured per vehicle).
     """
-    ramp_route = METERED_RAMP_ROUTE if metered else RAMP_ROUTE
+    ramp_route = site.metered_ramp_route if metered else site.ramp_route
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<routes>",
         "    " + vtype.to_xml(),
         "    " + vtype.queue_type().to_xml(QUEUE_TYPE_ID),
         *(["    " + human.to_xml(HUMAN_TYPE_ID)] if not all(a.cav for a in arrivals) else []),
-        f'    <route id="{MAINLINE}" edges="{" ".join(MAINLINE_ROUTE)}"/>',
+        f'    <route id="{MAINLINE}" edges="{" ".join(site.mainline_route)}"/>',
         f'    <route id="{RAMP}" edges="{" ".join(ramp_route)}"/>',
     ]
     lines += [

@@ -18,6 +18,7 @@ from comc_sumo.errors import ParameterError
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.scenario import Scenario
 from comc_sumo.session import sumo_version
+from comc_sumo.site import Site
 
 DEFAULT_STEP_LENGTH_S = 0.1
 MIN_STEP_LENGTH_S = 0.001  # SUMO's smallest step
@@ -114,14 +115,20 @@ class RunSpec:
             "sumo_version": sumo_version(),
         }
 
+    @property
+    def site(self) -> Site:
+        return self.scenario.site
+
     def meter_settings(self) -> AlineaSettings:
         """The ALINEA meter of this run, with o_target resolved (measured if ``auto``)."""
-        return self.scenario.alinea.resolved(self.lanechange_duration_s)
+        return self.scenario.alinea.resolved(self.lanechange_duration_s, self.site)
 
 
 def scenario_digest(scenario: Scenario) -> str:
     """A digest of what a scenario simulates (demand, parameters, vehicle types)."""
     content = {name: getattr(scenario, name) for name in _SIMULATED_FIELDS}
+    if not scenario.site.is_study:  # the study's runs keep the digest they were made with
+        content["site"] = scenario.site
     return digest(content)
 
 

@@ -39,9 +39,9 @@ def platoon_headways(
     work_dir.mkdir(parents=True, exist_ok=True)
     vtype = vehicle
     arrivals = [Arrival(f"p.{k}", MAINLINE, 0, 0.1 * k) for k in range(n_vehicles)]
-    routes = write_routes(arrivals, vtype, work_dir / "platoon.rou.xml")
+    routes = write_routes(arrivals, vtype, work_dir / "platoon.rou.xml", site.STUDY)
     cfg = SumoConfig(
-        net_file=site.NET_FILE,
+        net_file=site.STUDY.shipped_net(),
         route_file=routes,
         additional_files=(),  # no measurement: the headways are read directly
         end_s=600.0,
@@ -62,7 +62,7 @@ def platoon_headways(
                     leader_in = True
             if not leader_in:
                 continue
-            x = site.mainline_x(veh.getRoadID(ids[0]), veh.getLanePosition(ids[0]))
+            x = site.STUDY.mainline_x(veh.getRoadID(ids[0]), veh.getLanePosition(ids[0]))
             if t_stop is None and x is not None and x >= settle_until_x_m:
                 t_stop = sim.time_s + average_s
             if t_stop is None:

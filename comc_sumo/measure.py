@@ -29,28 +29,19 @@ import pandas as pd
 
 from comc_sumo.demand import MAINLINE, RAMP, Arrival
 from comc_sumo.params import KMH_PER_MPS, S_PER_H
-from comc_sumo.site import (
-    END_X,
-    EXIT_X,
-    MAIN_ENTRY_X,
-    MAINLINE_KMH,
-    MP_X,
-    RAMP_EDGE,
-    RAMP_ENTRY_POS_M,
-    RAMP_KMH,
-    RAMP_M,
-    SECTION_BY_EDGE,
-    SECTION_M,
-    section_at,
-)
+from comc_sumo.site import RAMP_EDGE, SECTION_M, Site
 
-IDEAL_TT_S = {
-    MAINLINE: (EXIT_X - MAIN_ENTRY_X) / (MAINLINE_KMH / KMH_PER_MPS),
-    RAMP: (RAMP_M - RAMP_ENTRY_POS_M) / (RAMP_KMH / KMH_PER_MPS)
-    + (EXIT_X - MP_X) / (MAINLINE_KMH / KMH_PER_MPS),
-}
+
+def ideal_travel_time_s(site: Site) -> dict[str, float]:
+    """Travel time between the measurement points at the speed limits, per path."""
+    v_main, v_ramp = site.mainline_kmh / KMH_PER_MPS, site.ramp_kmh / KMH_PER_MPS
+    return {
+        MAINLINE: (site.exit_x - site.main_entry_x) / v_main,
+        RAMP: (site.ramp_m - site.ramp_entry_pos_m) / v_ramp + (site.exit_x - site.mp_x) / v_main,
+    }
+
+
 CELL_PERIOD_S = 300.0
-CELL_FROM_X = 500.0
 
 ENTRY, EXIT = "entry", "exit"
 CROSSINGS_FILE = "crossings.xml"
@@ -62,26 +53,24 @@ COUNT_PERIOD_S = 60.0
 CONTROL_FILE = "control_loops.xml"
 LANE_CHANGE_FILE = "lane_changes.xml"
 LC_PERIOD_S = 10.0
-CONTROL_X = 500.0
-CONTROL_RAMP_POS_M = 20.0
 EDGEDATA_FILE = "edgedata.xml"
 
 STATUSES = ("measured", "unfinished", "not_inserted", "incomplete")
 
 
-def detectors_xml(duration_s: float, extra_rows: Sequence[str] = ()) -> str:
+def detectors_xml(site: Site, duration_s: float, extra_rows: Sequence[str] = ()) -> str:
     """The additional file of the measurement: crossing loops and the speed-cell edgeData.
 
     Output files are named without folders: SUMO resolves them relative to this file, which
     each run writes into its own folder, so parallel runs never share an output.
     """
     loops = []
-    entry, exit_ = section_at(MAIN_ENTRY_X), section_at(EXIT_X)
+    entry, exit_ = site.section_at(site.main_entry_x), site.section_at(site.exit_x)
     for lane in range(entry.lanes):
-        loops.append((f"{ENTRY}_main_{lane}", entry.lane_id(lane), MAIN_ENTRY_X - entry.x0))
-    loops.append((f"{ENTRY}_ramp", f"{RAMP_EDGE}_0", RAMP_ENTRY_POS_M))
+        loops.append((f"{ENTRY}_main_{lane}", entry.lane_id(lane), site.main_entry_x - entry.x0))
+    loops.append((f"{ENTRY}_ramp", f"{RAMP_EDGE}_0", site.ramp_entry_pos_m))
     for lane in range(exit_.lanes):
-        loops.append((f"{EXIT}_{lane}", exit_.lane_id(lane), EXIT_X - exit_.x0))
+        loops.append((f"{EXIT}_{lane}", exit_.lane_id(lane), site.exit_x - exit_.x0))
     rows = [
         f'    <instantInductionLoop id="{i}" lane="{lane}" pos="{pos:.2f}" '
         f'file="{CROSSINGS_FILE}"/>'
@@ -93,15 +82,15 @@ def detectors_xml(duration_s: float, extra_rows: Sequence[str] = ()) -> str:
     )
     # lane changes out of the outer lane upstream of MP, per 10 s, for the realised rho:
     # in the two-lane sections a change out of the outer lane can only go to the inner lane
-    upstream = " ".join(s.edge_id for s in SECTION_BY_EDGE.values() if s.x1 <= MP_X)
+    upstream = " ".join(s.edge_id for s in site.sections if s.x1 <= site.mp_x)
     rows.append(
         f'    <laneData id="lane_changes" period="{LC_PERIOD_S:g}" begin="0" '
         f'end="{duration_s:g}" edges="{upstream}" excludeEmpty="true" '
         f'writeAttributes="laneChangedFrom" file="{LANE_CHANGE_FILE}"/>'
     )
-    up = section_at(CONTROL_X)
-    ctl = [(f"ctl_up_{lane}", up.lane_id(lane), CONTROL_X - up.x0) for lane in range(up.lanes)]
-    ctl.append(("ctl_ramp", f"{RAMP_EDGE}_0", CONTROL_RAMP_POS_M))
+    up, x_ctl = site.section_at(site.control_x), site.control_x
+    ctl = [(f"ctl_up_{lane}", up.lane_id(lane), x_ctl - up.x0) for lane in range(up.lanes)]
+    ctl.append(("ctl_ramp", f"{RAMP_EDGE}_0", site.control_ramp_pos_m))
     rows += [
         f'    <inductionLoop id="{i}" lane="{lane}" pos="{pos + 0.5:.2f}" '
         f'period="{COUNT_PERIOD_S:g}" file="{CONTROL_FILE}"/>'
@@ -110,7 +99,7 @@ def detectors_xml(duration_s: float, extra_rows: Sequence[str] = ()) -> str:
     # halts on the acceleration lane, the base case's failure mode: lane-area detectors
     # over each of its sections count the halts that start there (SUMO's E2 threshold for
     # halting: below 1.39 m/s = 5 km/h); a vehicle that halts twice counts twice
-    for s in SECTION_BY_EDGE.values():
+    for s in site.sections:
         if s.is_merge_area:
             rows.append(
                 f'    <laneAreaDetector id="halts_{s.edge_id}" lane="{s.lane_id(0)}" pos="0" '
@@ -161,7 +150,7 @@ def read_tripinfo(path: Path) -> pd.DataFrame:
 
 
 def per_vehicle_table(
-    arrivals: list[Arrival], crossings: pd.DataFrame, tripinfo: pd.DataFrame
+    arrivals: list[Arrival], crossings: pd.DataFrame, tripinfo: pd.DataFrame, site: Site
 ) -> pd.DataFrame:
     """One row per vehicle of the demand, in departure order; nothing is dropped."""
     df = pd.DataFrame(
@@ -175,7 +164,7 @@ def per_vehicle_table(
     ).set_index("id")
     df = df.join(tripinfo[["depart", "departDelay", "arrival"]]).join(crossings)
     df["travel_time_s"] = df["exit_s"] - df["entry_s"] + df["departDelay"]
-    df["ideal_time_s"] = df["path"].map(IDEAL_TT_S)
+    df["ideal_time_s"] = df["path"].map(ideal_travel_time_s(site))
     df["delay_s"] = df["travel_time_s"] - df["ideal_time_s"]
     measured = df["entry_s"].notna() & df["exit_s"].notna()
     inserted = df["depart"].notna()
@@ -243,8 +232,9 @@ def _mean(s: pd.Series) -> float:
     return float(s.mean()) if s.notna().any() else math.nan
 
 
-def read_speed_cells(path: Path, duration_s: float) -> pd.DataFrame:
-    """Speed cells of 300 s x 100 m along the mainline from x = 500 m to the network end.
+def read_speed_cells(path: Path, duration_s: float, site: Site) -> pd.DataFrame:
+    """Speed cells of 300 s x 100 m along the mainline from the site's ``cell_from_x``
+    (500 m) to the network end.
 
     Columns: time_from_s, time_to_s, x_from_m, x_to_m, speed_kmh, sampled_s (vehicle-seconds
     in the cell; 0 where no vehicle was there, speed then NaN).
@@ -254,8 +244,8 @@ def read_speed_cells(path: Path, duration_s: float) -> pd.DataFrame:
         if el.tag == "interval":
             begin = float(el.get("begin"))
         elif el.tag == "edge":
-            section = SECTION_BY_EDGE.get(el.get("id"))
-            if section is None or section.x0 < CELL_FROM_X:
+            section = site.section_by_edge.get(el.get("id"))
+            if section is None or section.x0 < site.cell_from_x:
                 continue
             sampled = float(el.get("sampledSeconds", 0.0))
             speed = float(el.get("speed", 0.0)) if sampled > 0 else 0.0
@@ -267,11 +257,11 @@ def read_speed_cells(path: Path, duration_s: float) -> pd.DataFrame:
     ].sum()
     # every cell of the grid is present, empty or not
     times = np.arange(0.0, duration_s, CELL_PERIOD_S)
-    xs = np.arange(CELL_FROM_X, END_X, SECTION_M)
+    xs = np.arange(site.cell_from_x, site.end_x, SECTION_M)
     grid = pd.MultiIndex.from_product([times, xs], names=["time_from_s", "x_from_m"])
     cells = cells.set_index(["time_from_s", "x_from_m"]).reindex(grid, fill_value=0.0).reset_index()
     cells["time_to_s"] = np.minimum(cells["time_from_s"] + CELL_PERIOD_S, duration_s)
-    cells["x_to_m"] = np.minimum(cells["x_from_m"] + SECTION_M, END_X)
+    cells["x_to_m"] = np.minimum(cells["x_from_m"] + SECTION_M, site.end_x)
     with np.errstate(invalid="ignore", divide="ignore"):
         cells["speed_kmh"] = np.where(
             cells["sampled_s"] > 0, cells["distance_m"] / cells["sampled_s"] * KMH_PER_MPS, np.nan
@@ -329,7 +319,7 @@ def read_accel_lane_halts(path: Path) -> int:
     return round(total)
 
 
-def read_outer_lane_changes(path: Path) -> pd.DataFrame:
+def read_outer_lane_changes(path: Path, site: Site) -> pd.DataFrame:
     """Changes out of the outer lane per 10 s and upstream section: time_from_s, x_from_m, n."""
     rows = []
     begin = 0.0
@@ -338,7 +328,7 @@ def read_outer_lane_changes(path: Path) -> pd.DataFrame:
             begin = float(el.get("begin"))
         elif el.tag == "lane":
             edge, lane = el.get("id").rsplit("_", 1)
-            section = SECTION_BY_EDGE.get(edge)
+            section = site.section_by_edge.get(edge)
             n = float(el.get("laneChangedFrom", 0.0))
             if section is not None and int(lane) == section.outer_lane and n > 0:
                 rows.append((begin, section.x0, n))
@@ -350,6 +340,7 @@ def realised_rho(
     cycles: pd.DataFrame,
     q_m_vph_per_lane: float,
     capacity_inner_vph: float,
+    mp_x: float,
 ) -> float:
     """Outer -> inner changes on each cycle's control segment upstream of MP (SC..MP) while it
     ran, per hour of cycle time, over the spare inner-lane capacity C - q_m (cf. eq. 16).
@@ -365,7 +356,7 @@ def realised_rho(
         t0, t1 = c.t_request_s, c.t_end_s
         if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
             continue
-        sc_floor = math.floor((MP_X - c.d_m) / SECTION_M) * SECTION_M
+        sc_floor = math.floor((mp_x - c.d_m) / SECTION_M) * SECTION_M
         inside = changes[
             (changes["time_from_s"] >= t0)
             & (changes["time_from_s"] + LC_PERIOD_S <= t1)

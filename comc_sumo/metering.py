@@ -9,7 +9,7 @@ with occupancies in % and K_R = 70 veh/h per % (the published value). The rate i
 vehicle per green: a short green (2 s, one start from the stop line) 3600 / r seconds after
 the last one began, red otherwise; a new rate times the next green from the last one, so the
 greens follow the rate whatever the queue, with no saturation-flow estimate.
-The signal stands at the WP (``site.METERED_NET_FILE``), so the storage behind it is CoMC's.
+The signal stands at the WP (the site's metered network), so the storage behind it is CoMC's.
 When the queue reaches back to near the ramp's entry the meter flushes (green) until it has
 shrunk, so the ramp never backs up out of the network. A signal binds every driver, CAV or not.
 
@@ -25,14 +25,15 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Protocol
 
-from comc_sumo import site
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import S_PER_H, is_number
 from comc_sumo.paths import NETWORK_DIR
+from comc_sumo.site import METER_TLS, RAMP_EDGE, Site
 
 CRITICAL_FILE = NETWORK_DIR / "critical_occupancy.json"
 HALT_SPEED_MPS = 1.39  # SUMO's halting threshold (5 km/h): a vehicle below it is queued
 LOOP_PREFIX = "alinea_out"
+DETECTOR_CLEARANCE_M = 50.0  # the meter's loops stay this far upstream of the exit loop
 
 
 # bounds of the settings: a control interval of whole steps that fits many times in a run,
@@ -89,17 +90,21 @@ class AlineaSettings:
                 f"{self.green_s:g} s green (one vehicle per green): give at most "
                 f"{S_PER_H / (self.green_s + 1):.0f} veh/h"
             )
-        stop_line_m = site.RAMP_M - site.WP_TO_MP_M
+
+    def check_fits(self, where: Site) -> None:
+        """The settings that depend on the site: the flush point and the detector."""
+        stop_line_m = where.wp_pos_m
         if not 2 * self.flush_pos_m < stop_line_m:
             raise ParameterError(
                 f"alinea.flush_pos_m = {self.flush_pos_m:g}: a flush lasts until the queue ends "
                 f"twice as far from the ramp's start, which must lie before the stop line "
                 f"({stop_line_m:g} m along the ramp): give less than {stop_line_m / 2:g} m"
             )
-        if self.detector_m >= site.DOWNSTREAM_M - 150.0:
+        room_m = where.downstream_m - where.exit_offset_m - DETECTOR_CLEARANCE_M
+        if self.detector_m >= room_m:
             raise ParameterError(
                 f"alinea.detector_m = {self.detector_m:g} must leave the measured exit "
-                f"downstream: give less than {site.DOWNSTREAM_M - 150.0:g} m"
+                f"downstream: give less than {room_m:g} m"
             )
 
     @classmethod
@@ -123,14 +128,19 @@ class AlineaSettings:
         except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
 
-    @property
-    def detector_x(self) -> float:
-        return site.MERGE_END_X + self.detector_m
+    def detector_x(self, where: Site) -> float:
+        return where.merge_end_x + self.detector_m
 
-    def resolved(self, lanechange_duration_s: float) -> AlineaSettings:
+    def resolved(self, lanechange_duration_s: float, where: Site) -> AlineaSettings:
         """With o_target set: the given one, or the site's measured critical occupancy."""
         if self.o_target_pct is not None or self.hold_green:
             return self
+        if not where.is_study:
+            raise ParameterError(
+                f'alinea.o_target_pct = "auto" is measured for the study\'s site only; site '
+                f"{where.name!r}: give the critical occupancy in % (measure it with "
+                "python -m comc_sumo.critical on a scenario of this site)"
+            )
         return replace(self, o_target_pct=critical_occupancy(lanechange_duration_s)["o_crit_pct"])
 
 
@@ -203,9 +213,9 @@ def loop_ids(lanes: int = 2) -> tuple[str, ...]:
 class Meter:
     """Runs the meter: call :meth:`step` after every simulation step."""
 
-    def __init__(self, sim: MeterSimulator, settings: AlineaSettings) -> None:
+    def __init__(self, sim: MeterSimulator, settings: AlineaSettings, where: Site) -> None:
         self.sim, self.s = sim, settings
-        self.loops = loop_ids(site.section_at(settings.detector_x).lanes)
+        self.loops = loop_ids(where.section_at(settings.detector_x(where)).lanes)
         self.rate_vph = settings.r_max_vph  # start open: nothing is measured yet
         self.flushing = False
         self.log: list[dict] = []
@@ -219,7 +229,7 @@ class Meter:
     def step(self) -> None:
         t = self.sim.time_s
         self._queue = queue_tail(
-            [(st.pos_m, st.speed_mps) for _, st in self.sim.lane_states(f"{site.RAMP_EDGE}_0")]
+            [(st.pos_m, st.speed_mps) for _, st in self.sim.lane_states(f"{RAMP_EDGE}_0")]
         )
         self.flushing = must_flush(self._queue[1], self.flushing, self.s.flush_pos_m)
         self._flushed |= self.flushing
@@ -232,7 +242,7 @@ class Meter:
                 self._last_green = t
             state = "G" if in_green(t, self._last_green, self.s.green_s) else "r"
         if state != self._state:
-            self.sim.set_signal(site.METER_TLS, state)
+            self.sim.set_signal(METER_TLS, state)
             self._state = state
         self._steps += 1
         self._green_steps += state == "G"
@@ -270,12 +280,13 @@ class Meter:
         }
 
 
-def detectors_xml_rows(settings: AlineaSettings, file_name: str) -> list[str]:
+def detectors_xml_rows(settings: AlineaSettings, where: Site, file_name: str) -> list[str]:
     """The meter's loops: every lane at ``detector_x``, aggregated per control interval."""
-    s = site.section_at(settings.detector_x)
+    x = settings.detector_x(where)
+    s = where.section_at(x)
     return [
         f'    <inductionLoop id="{loop}" lane="{s.lane_id(lane)}" '
-        f'pos="{settings.detector_x - s.x0:.2f}" period="{settings.interval_s:g}" '
+        f'pos="{x - s.x0:.2f}" period="{settings.interval_s:g}" '
         f'file="{file_name}"/>'
         for lane, loop in enumerate(loop_ids(s.lanes))
     ]

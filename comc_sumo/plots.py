@@ -12,6 +12,8 @@ import pandas as pd
 from matplotlib import rcParams
 from matplotlib.figure import Figure
 
+from comc_sumo.site import Site
+
 # Figures are built as Figure objects (files only, no screen): pyplot and its backend
 # machinery are never imported, which keeps a run's report cheap.
 
@@ -112,16 +114,13 @@ def plot_time_space(
 
 
 def plot_speed_contours(
-    panels: dict[tuple[str, str], pd.DataFrame],
-    mp_x: float,
-    merge_end_x: float,
-    end_x: float,
-    path: Path,
+    panels: dict[tuple[str, str], pd.DataFrame], sites: dict[tuple[str, str], Site], path: Path
 ) -> Path:
     """The study's Fig. 6: mean speed in 5-min x 100-m cells, base and CoMC side by side.
 
-    ``panels`` maps (scenario, case) to cells with columns time_from_s, x_from_m, speed_kmh.
-    One colour scale for all panels; the merging area is marked by dashed lines.
+    ``panels`` maps (scenario, case) to cells with columns time_from_s, x_from_m, speed_kmh,
+    ``sites`` to the site of its runs. One colour scale for all panels; the merging area is
+    marked by dashed lines.
     """
     scenarios = sorted({s for s, _ in panels})
     cases = sorted({c for _, c in panels})
@@ -145,11 +144,12 @@ def plot_speed_contours(
                 continue
             grid = cells.pivot(index="x_from_m", columns="time_from_s", values="speed_kmh")
             t = [*grid.columns, grid.columns[-1] + 300.0]
-            x = [*grid.index, end_x]  # the last cell ends at the network end
+            where = sites[(sc, case)]
+            x = [*grid.index, where.end_x]  # the last cell ends at the network end
             image = ax.pcolormesh(
                 [v / 60.0 for v in t], x, grid.values, cmap="RdYlGn", vmin=0, vmax=120
             )
-            for xm in (mp_x, merge_end_x):
+            for xm in (where.mp_x, where.merge_end_x):
                 ax.axhline(xm, color="k", lw=0.7, ls="--")
             ax.set_title(f"{sc} {case}", fontsize=9)
             if j == 0:

@@ -302,13 +302,21 @@ def ramp_delay_breakdown(folders: Sequence[Path], scenario: str, case: str) -> p
     return pd.DataFrame([{**head, "members": len(parts), **parts.mean().to_dict()}])
 
 
+def site_of(summary) -> site.Site:
+    """The site a run was made on (its summary's ``site``; runs made before sites were data
+    are the study's)."""
+    described = summary.get("site")
+    return site.Site(**described) if isinstance(described, dict) else site.STUDY
+
+
 def _member_parts(folder: Path) -> pd.DataFrame | None:
     """The breakdown's parts for every merged member of one run (None: no cycle ran)."""
-    summary = folder / layout.SUMMARY_FILE
-    if json.loads(summary.read_text(encoding="utf-8")).get("platoon_vehicles", 1) == 0:
+    summary = json.loads((folder / layout.SUMMARY_FILE).read_text(encoding="utf-8"))
+    if summary.get("platoon_vehicles", 1) == 0:
         return None  # no cycle ran (mixed traffic): members.csv is empty
-    v_ramp, v_main = kmh_to_mps(site.RAMP_KMH), kmh_to_mps(site.MAINLINE_KMH)
-    x_entry = site.MP_X - site.RAMP_M + measure.RAMP_ENTRY_POS_M
+    where = site_of(summary)
+    v_ramp, v_main = kmh_to_mps(where.ramp_kmh), kmh_to_mps(where.mainline_kmh)
+    x_entry = where.mp_x - where.ramp_m + where.ramp_entry_pos_m
     members = read_table(folder / layout.MEMBERS_FILE)
     vehicles = read_table(folder / layout.VEHICLES_FILE).set_index("id")
     m = members[members["t_merge_s"].notna()].join(vehicles, on="id")
@@ -317,7 +325,7 @@ def _member_parts(folder: Path) -> pd.DataFrame | None:
     due = m["t_due_s"] if "t_due_s" in m else m["t_request_s"]
     due = due.clip(lower=joined, upper=launch)
     request = m["t_request_s"].clip(lower=due, upper=launch)
-    ideal_merge_x = m["x_merge_m"].clip(upper=site.MP_X)
+    ideal_merge_x = m["x_merge_m"].clip(upper=where.mp_x)
     beyond = m["x_merge_m"] - ideal_merge_x
     f_part = request - due if "t_due_s" in m else math.nan
     return pd.DataFrame(
@@ -332,7 +340,7 @@ def _member_parts(folder: Path) -> pd.DataFrame | None:
             - beyond / v_main,
             "after_merge_s": m["exit_s"]
             - m["t_merge_s"]
-            - (measure.EXIT_X - m["x_merge_m"]) / v_main,
+            - (where.exit_x - m["x_merge_m"]) / v_main,
             "delay_s": m["delay_s"],
         }
     )
@@ -461,7 +469,9 @@ def write_report(out: Path) -> pd.DataFrame:
         (sc, case): mean_speed_cells(folders[(sc, case)])
         for sc, case in table[["scenario", "case"]].itertuples(index=False)
     }
-    plot_speed_contours(panels, site.MP_X, site.MERGE_END_X, site.END_X, out / "speed_contours.png")
+    first = runs.groupby(["scenario", "case"]).first()
+    sites = {key: site_of(first.loc[key]) for key in panels}
+    plot_speed_contours(panels, sites, out / "speed_contours.png")
     labels = set(table["case"])
     if BASE.label in labels:
         compared = (CaseKind.COMC, CaseKind.ALINEA)
@@ -498,12 +508,13 @@ def time_space_figure(run_folder: Path, cycle_id: int, out: Path) -> Path:
     row = cycles[cycles["cycle"] == cycle_id].iloc[0]
     summary = json.loads((run_folder / layout.SUMMARY_FILE).read_text(encoding="utf-8"))
     d, wp = row["d_m"], summary["wp_to_mp_m"]  # the cycle's own plan
+    mp_x = site_of(summary).mp_x
     marks = {
-        f"SC (MP - d = {d:.0f} m)": site.MP_X - d,
-        f"d* = {row['d_star_m']:.0f} m": site.MP_X - row["d_star_m"],
-        f"WP (ramp, MP - {wp:.0f} m)": site.MP_X - wp,
-        "MP": site.MP_X,
-        "EM": site.EM_X,
+        f"SC (MP - d = {d:.0f} m)": mp_x - d,
+        f"d* = {row['d_star_m']:.0f} m": mp_x - row["d_star_m"],
+        f"WP (ramp, MP - {wp:.0f} m)": mp_x - wp,
+        "MP": mp_x,
+        "EM": site_of(summary).em_x,
     }
     title = (
         f"{summary['scenario']} CoMC, seed {summary['seed']}, cycle {cycle_id}: n = "

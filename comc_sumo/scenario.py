@@ -17,6 +17,8 @@ File layout (see ``scenarios/1A.toml``)::
     [vehicle]                        # optional overrides of the CAV type (cc2_m, speed_dev, ...)
     cav_penetration = 1.0            # optional: share of CAVs; the rest are human-driven
     [human]                          # optional overrides of the human-driven type
+    [site]                           # optional: a straight on-ramp of another geometry
+    upstream_m = 1500                # (also merge_area_m, downstream_m, ramp_m, wp_to_mp_m)
     [simulation]                     # optional
     lanechange_duration_s = 0        # seconds a lane change takes (default: the package's)
     [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
@@ -35,9 +37,10 @@ from typing import Any
 
 from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.metering import AlineaSettings
-from comc_sumo.params import ModelParams, is_number
+from comc_sumo.params import KMH_PER_MPS, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import PlanResult, solve_plan
+from comc_sumo.site import STUDY, Site, check_holds, site_from_table
 from comc_sumo.vehicles import HUMAN_DEFAULT, VehicleType
 
 _TOP_KEYS = {
@@ -53,6 +56,7 @@ _TOP_KEYS = {
     "reference",
     "simulation",
     "alinea",
+    "site",
 }
 _SIMULATION_KEYS = {"lanechange_duration_s"}
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph", "profile"}
@@ -126,6 +130,8 @@ class Scenario:
     family: str = ""
     # [alinea]: the ramp meter of the alinea case (comc_sumo.metering)
     alinea: AlineaSettings = field(default_factory=AlineaSettings)
+    # [site]: the on-ramp (comc_sumo.site); the study's by default
+    site: Site = STUDY
 
     def __post_init__(self) -> None:
         if not valid_name(self.name):
@@ -244,12 +250,14 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
 
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
+    on_ramp = _site(data, where)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
+        alinea.check_fits(on_ramp)
     except ComcError as exc:
-        raise ScenarioError(str(exc)) from None
+        raise ScenarioError(str(exc) if str(exc).startswith(where) else f"{where}: {exc}") from None
 
-    return Scenario(
+    scenario = Scenario(
         name=name.strip(),
         q_m_vph_per_lane=flows["q_m_vph_per_lane"],
         q_r_vph=flows["q_r_vph"],
@@ -266,7 +274,42 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         source=source,
         lanechange_duration_s=None if lc is None else float(lc),
         alinea=alinea,
+        site=on_ramp,
     )
+    if "site" in data:
+        _check_site_holds(scenario)
+    return scenario
+
+
+def _site(data: Mapping[str, Any], where: str) -> Site:
+    """[site]: a straight on-ramp of the given geometry; absent: the study's site."""
+    if "site" not in data:
+        return STUDY
+    return site_from_table(_table(data, "site", where), where)
+
+
+def _check_site_holds(scenario: Scenario) -> None:
+    """The scenario's own site holds its plan (WP run-up, queue, control segment)."""
+    from comc_sumo.controller import ControllerConfig  # the controller's launch rate
+
+    where = str(scenario.source) if scenario.source is not None else scenario.name
+    try:
+        plan = scenario.plan()
+    except ComcError:
+        return  # an infeasible plan is refused where it is used, with its own message
+    vehicle, params = scenario.vehicle, scenario.params
+    stop_m = (params.v_r_kmh / KMH_PER_MPS) ** 2 / (2 * vehicle.decel_mps2)
+    try:
+        check_holds(
+            scenario.site,
+            plan.d_m,
+            plan.v_c_kmh,
+            ControllerConfig().launch_accel_fraction * params.a_max_mps2,
+            params.n_max * (vehicle.length_m + vehicle.min_gap_m),
+            stop_m,
+        )
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
 
 
 def _seeds(seeds: object, fail) -> list[int]:

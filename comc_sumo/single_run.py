@@ -34,6 +34,18 @@ from comc_sumo.session import LibsumoSimulator, SumoConfig, SumoSession
 CHUNK_S = 60.0
 
 
+def _network(where: site.Site, metered: bool, folder: Path) -> Path:
+    """The run's copy of the site's network: the shipped one (the study's site), or built
+    for the run's own site with netconvert."""
+    shipped = where.shipped_net(metered)
+    if shipped is None:
+        built = site.build_network(where, folder, metered=metered, stem="site.build")
+        return built.replace(folder / layout.NET_FILE)
+    if not shipped.is_file():
+        raise ComcError(f"network {shipped} is missing: rebuild it with python -m comc_sumo.site")
+    return shutil.copyfile(shipped, folder / layout.NET_FILE)
+
+
 def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]:
     """Network, routes, detectors and the ``run.sumocfg`` of a run: the folder holds all
     that ``sumo -c`` / ``sumo-gui -c`` need, so it opens as it is on another machine.
@@ -41,23 +53,22 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
     Returns the configuration file and the demand written into the routes.
     """
     folder.mkdir(parents=True, exist_ok=True)
-    metered = spec.case.is_metered
-    net_file = site.METERED_NET_FILE if metered else site.NET_FILE
-    if not net_file.is_file():
-        raise ComcError(f"network {net_file} is missing: rebuild it with python -m comc_sumo.site")
+    metered, where = spec.case.is_metered, spec.site
     s = spec.scenario
     arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration)
     routes = write_routes(
-        arrivals, s.vehicle, folder / layout.ROUTES_FILE, human=s.human, metered=metered
+        arrivals, s.vehicle, folder / layout.ROUTES_FILE, where, human=s.human, metered=metered
     )
     detectors = folder / layout.DETECTORS_FILE
     meter_rows = (
-        metering.detectors_xml_rows(spec.meter_settings(), layout.METER_LOOPS_FILE)
+        metering.detectors_xml_rows(spec.meter_settings(), where, layout.METER_LOOPS_FILE)
         if metered
         else []
     )
-    detectors.write_text(measure.detectors_xml(spec.duration_s, meter_rows), encoding="utf-8")
-    net = shutil.copyfile(net_file, folder / layout.NET_FILE)
+    detectors.write_text(
+        measure.detectors_xml(where, spec.duration_s, meter_rows), encoding="utf-8"
+    )
+    net = _network(where, metered, folder)
     config = SumoConfig(
         net_file=net,
         route_file=routes,
@@ -104,7 +115,7 @@ def simulate(spec: RunSpec, config_file: Path) -> SimResult:
     t0 = time.perf_counter()
     with SumoSession(config_file, console_log=config_file.parent / layout.SUMO_LOG_FILE) as session:
         if spec.case.is_metered:
-            meter = metering.Meter(LibsumoSimulator(session), spec.meter_settings())
+            meter = metering.Meter(LibsumoSimulator(session), spec.meter_settings(), spec.site)
             while _running(session, spec.duration_s, end):
                 session.step()
                 meter.step()
@@ -123,6 +134,7 @@ def simulate(spec: RunSpec, config_file: Path) -> SimResult:
                 plan_mode=spec.case.plan_mode,
                 strategy=spec.case.strategy,
                 stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
+                site=spec.site,
             ),
         )
         while _running(session, spec.duration_s, end):
@@ -194,8 +206,9 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         arrivals,
         measure.read_crossings(folder / measure.CROSSINGS_FILE),
         measure.read_tripinfo(folder / layout.TRIPINFO_FILE),
+        spec.site,
     )
-    cells = measure.read_speed_cells(folder / measure.EDGEDATA_FILE, spec.duration_s)
+    cells = measure.read_speed_cells(folder / measure.EDGEDATA_FILE, spec.duration_s, spec.site)
     collisions = measure.read_collisions(folder / layout.COLLISION_XML_FILE)
     rows = {
         name: _write_table(df, folder / name)
@@ -221,6 +234,7 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         "drain_s": spec.drain_s,
         "lanechange_duration_s": spec.lanechange_duration_s,
         "end_s": result.end_s,
+        "site": spec.site.describe(),
         **measure.travel_time_summary(vehicles),
         "collisions": len(collisions),
         "accel_lane_halts": measure.read_accel_lane_halts(folder / measure.HALTS_FILE),
@@ -279,12 +293,13 @@ def _controller_outputs(
         (layout.PLANS_FILE, controller.plan_table()),
     ):
         rows[name] = _write_table(df, folder / name)
-    changes = measure.read_outer_lane_changes(folder / measure.LANE_CHANGE_FILE)
+    changes = measure.read_outer_lane_changes(folder / measure.LANE_CHANGE_FILE, spec.site)
     rho = measure.realised_rho(
         changes,
         cycles,
         spec.scenario.q_m_vph_per_lane,
         spec.scenario.params.capacity_inner_vph,
+        spec.site.mp_x,
     )
     return {
         **controller.summary(),

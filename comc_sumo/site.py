@@ -22,58 +22,32 @@ merging area 0 = acceleration lane, 1 = outer, 2 = inner.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import subprocess
+from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import Any
 
-from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS
+from comc_sumo.errors import ScenarioError
+from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS, is_number
 from comc_sumo.paths import NETWORK_DIR
 
-UPSTREAM_M = 2000.0
-MERGE_AREA_M = 240.0
-DOWNSTREAM_M = 500.0
-RAMP_M = 700.0
-# The model's quantities that the site embodies, read from the one place they are defined:
-D_PRIME_M = DEFAULT_PARAMS.d_prime_m  # MP to EM (spec Table 2)
-MAINLINE_KMH = DEFAULT_PARAMS.v_o_kmh  # speed limit = the plan's original speed v_O
-RAMP_KMH = DEFAULT_PARAMS.v_r_kmh  # ramp speed limit = the ramp arrival speed v_r
 SECTION_M = 100.0
-
-MP_X = UPSTREAM_M  # merging point: start of the merging area
-MERGE_END_X = UPSTREAM_M + MERGE_AREA_M  # end of the acceleration lane
-EM_X = MP_X + D_PRIME_M  # end of merging
-END_X = UPSTREAM_M + MERGE_AREA_M + DOWNSTREAM_M  # network end, 2740 m
-
-# The static one-sided ban (both cases): no inner -> outer change from 200 m upstream of MP
-# to EM, i.e. "in and near the merging area" (spec 4). 200 m lets vehicles that are about to
-# reach the merging area settle in their lanes before ramp vehicles arrive.
-STATIC_BAN_START_X = MP_X - 200.0
-
-# Measurement points (spec 4): 100 m after the start of the entry link, 100 m before the end.
-MAIN_ENTRY_X = 100.0
-RAMP_ENTRY_POS_M = 100.0
-EXIT_X = END_X - 100.0
-
 RAMP_EDGE = "ramp"
-
-# The Waiting Position (CoMC): ramp vehicles stop here, 260 m before MP (ramp position 440 m).
-# From rest, 260 m bring a platoon vehicle to any v_C < v_O = 120 km/h at MP at 0.8 a_max
-# (2.2 m/s^2 needs 252 m for 119.9 km/h; the six plans need at most 175 m for 100 km/h), the
-# rest of a_max is headroom for the controller's feedback. Behind it, the 440 m of ramp hold
-# the n_max = 20 queue (20 x 5.87 m = 117 m) and the 51 m a 60 km/h vehicle needs to stop at
-# b = 2.75 m/s^2, with room to spare for queues longer than a platoon.
-WP_TO_MP_M = 260.0
-NET_FILE = NETWORK_DIR / "site.net.xml"
-PLAIN_PREFIX = NETWORK_DIR / "site"
-
 # The ramp-metered variant (ALINEA case only): the ramp is cut at the WP into ``ramp`` (to
 # the stop line) and ``ramp_meter`` (stop line to MP), joined by a traffic-light node whose
 # one link is the meter; the same storage behind the stop line as CoMC's queue.
 METER_EDGE = "ramp_meter"
 METER_TLS = "meter"
-METERED_NET_FILE = NETWORK_DIR / "site_metered.net.xml"
+STUDY_NAME = "study"
+
+
+class SiteError(ScenarioError):
+    """A site that cannot be simulated as given; the message says what to change."""
 
 
 @dataclass(frozen=True)
@@ -106,63 +80,248 @@ class Section:
         return f"{self.edge_id}_{index}"
 
 
-def _cut_points() -> list[float]:
-    xs = {x * SECTION_M for x in range(int(END_X // SECTION_M) + 1)}
-    xs |= {0.0, MP_X, MERGE_END_X, EM_X, END_X}
-    return sorted(x for x in xs if 0.0 <= x <= END_X)
+@dataclass(frozen=True)
+class Site:
+    """An on-ramp site: its geometry, speed limits, WP, sections and detector positions.
 
+    Every consumer (network build, demand, controller, metering, measurement, figures) reads
+    the site from here. The defaults are the studied site (spec 4); ``d_prime_m`` and the
+    speed limits are the model's (``ModelParams``), which the site embodies.
+    """
 
-def mainline_sections() -> tuple[Section, ...]:
-    """The mainline edges from x = 0 to the network end, in driving order."""
-    xs = _cut_points()
-    return tuple(
-        Section(
-            edge_id=f"main_{math.floor(x0):04d}",
-            x0=x0,
-            x1=x1,
-            lanes=3 if MP_X <= x0 < MERGE_END_X else 2,
+    name: str = STUDY_NAME
+    upstream_m: float = 2000.0
+    merge_area_m: float = 240.0  # the acceleration lane beside the mainline
+    downstream_m: float = 500.0
+    ramp_m: float = 700.0
+    # The Waiting Position (CoMC): ramp vehicles stop here, 260 m before MP (ramp position
+    # 440 m). From rest, 260 m bring a platoon vehicle to any v_C < v_O = 120 km/h at MP at
+    # 0.8 a_max (2.2 m/s^2 needs 252 m for 119.9 km/h; the six plans need at most 175 m for
+    # 100 km/h), the rest of a_max is headroom for the controller's feedback. Behind it, the
+    # 440 m of ramp hold the n_max = 20 queue (20 x 5.87 m = 117 m) and the 51 m a 60 km/h
+    # vehicle needs to stop at b = 2.75 m/s^2, with room to spare.
+    wp_to_mp_m: float = 260.0
+    d_prime_m: float = DEFAULT_PARAMS.d_prime_m  # MP to EM (spec Table 2)
+    mainline_kmh: float = DEFAULT_PARAMS.v_o_kmh  # speed limit = the plan's v_O
+    ramp_kmh: float = DEFAULT_PARAMS.v_r_kmh  # ramp speed limit = the ramp arrival speed v_r
+    # The static one-sided ban (both cases): no inner -> outer change from this far upstream
+    # of MP to EM, i.e. "in and near the merging area" (spec 4); it lets vehicles about to
+    # reach the merging area settle in their lanes before ramp vehicles arrive.
+    static_ban_lead_m: float = 200.0
+    # Measurement points (spec 4): 100 m after the start of the entry links, 100 m before the
+    # end; the adaptive plan's count loops; the speed contour's first cell.
+    entry_offset_m: float = 100.0
+    exit_offset_m: float = 100.0
+    control_x: float = 500.0
+    control_ramp_pos_m: float = 20.0
+    cell_from_x: float = 500.0
+
+    # -- points on the mainline coordinate -------------------------------------------------
+    @cached_property
+    def mp_x(self) -> float:
+        """The merging point: start of the merging area."""
+        return self.upstream_m
+
+    @cached_property
+    def merge_end_x(self) -> float:
+        """End of the acceleration lane."""
+        return self.upstream_m + self.merge_area_m
+
+    @cached_property
+    def em_x(self) -> float:
+        """End of merging: MP + d'."""
+        return self.mp_x + self.d_prime_m
+
+    @cached_property
+    def end_x(self) -> float:
+        return self.upstream_m + self.merge_area_m + self.downstream_m
+
+    @cached_property
+    def static_ban_start_x(self) -> float:
+        return self.mp_x - self.static_ban_lead_m
+
+    @cached_property
+    def main_entry_x(self) -> float:
+        return self.entry_offset_m
+
+    @cached_property
+    def ramp_entry_pos_m(self) -> float:
+        return self.entry_offset_m
+
+    @cached_property
+    def exit_x(self) -> float:
+        return self.end_x - self.exit_offset_m
+
+    @cached_property
+    def wp_pos_m(self) -> float:
+        """The WP as a position on the ramp edge."""
+        return self.ramp_m - self.wp_to_mp_m
+
+    @cached_property
+    def wp_x(self) -> float:
+        return self.mp_x - self.wp_to_mp_m
+
+    # -- sections and routes ---------------------------------------------------------------
+    @cached_property
+    def sections(self) -> tuple[Section, ...]:
+        """The mainline edges from x = 0 to the network end, in driving order."""
+        return tuple(
+            Section(
+                edge_id=f"main_{math.floor(x0):04d}",
+                x0=x0,
+                x1=x1,
+                lanes=3 if self.mp_x <= x0 < self.merge_end_x else 2,
+            )
+            for x0, x1 in itertools.pairwise(self.cut_points())
         )
-        for x0, x1 in itertools.pairwise(xs)
-    )
+
+    def cut_points(self) -> list[float]:
+        """Section boundaries: every multiple of 100 m, and MP, the lane's end, EM, the end."""
+        end = self.end_x
+        xs = {x * SECTION_M for x in range(int(end // SECTION_M) + 1)}
+        xs |= {0.0, self.mp_x, self.merge_end_x, self.em_x, end}
+        return sorted(x for x in xs if 0.0 <= x <= end)
+
+    @cached_property
+    def section_by_edge(self) -> dict[str, Section]:
+        return {s.edge_id: s for s in self.sections}
+
+    @property
+    def mainline_route(self) -> tuple[str, ...]:
+        return tuple(s.edge_id for s in self.sections)
+
+    @property
+    def ramp_route(self) -> tuple[str, ...]:
+        return (RAMP_EDGE, *(s.edge_id for s in self.sections if s.x0 >= self.mp_x))
+
+    @property
+    def metered_ramp_route(self) -> tuple[str, ...]:
+        return (RAMP_EDGE, METER_EDGE, *self.ramp_route[1:])
+
+    def section_at(self, x: float) -> Section:
+        """The mainline section that contains x (x = end_x belongs to the last one)."""
+        for s in self.sections:
+            if s.x0 <= x < s.x1:
+                return s
+        if x == self.end_x:
+            return self.sections[-1]
+        raise ValueError(f"x = {x} m is outside the mainline (0..{self.end_x} m)")
+
+    def sections_overlapping(self, x0: float, x1: float) -> tuple[Section, ...]:
+        """Sections that share more than a point with [x0, x1]: the rounded-out segment."""
+        return tuple(s for s in self.sections if s.x1 > x0 and s.x0 < x1)
+
+    def static_ban_sections(self) -> tuple[Section, ...]:
+        """Sections whose inner lane may never change right (towards the outer lane)."""
+        return self.sections_overlapping(self.static_ban_start_x, self.em_x)
+
+    def mainline_x(self, edge_id: str, lane_pos_m: float) -> float | None:
+        """Mainline coordinate of a position on an edge; the ramp maps to x = MP - (ramp
+        length - pos), so the WP is at MP - wp_to_mp_m."""
+        s = self.section_by_edge.get(edge_id)
+        if s is not None:
+            return s.x0 + lane_pos_m
+        if edge_id == RAMP_EDGE:
+            return self.mp_x - (self.ramp_m - lane_pos_m)
+        if edge_id == METER_EDGE:
+            return self.mp_x - (self.wp_to_mp_m - lane_pos_m)
+        return None
+
+    # -- the network -------------------------------------------------------------------------
+    @property
+    def is_study(self) -> bool:
+        """The studied site's geometry, whose networks are shipped in ``networks/``."""
+        return dataclasses.replace(self, name=STUDY_NAME) == STUDY
+
+    def shipped_net(self, metered: bool = False) -> Path | None:
+        """The network in ``networks/`` (the study's site only); None: build it per run."""
+        if not self.is_study:
+            return None
+        return NETWORK_DIR / ("site_metered.net.xml" if metered else "site.net.xml")
+
+    def describe(self) -> dict[str, float | str]:
+        """The site's defining figures, for a run's summary and the report."""
+        return {k: getattr(self, k) for k in _DESCRIBED}
 
 
-SECTIONS = mainline_sections()
-SECTION_BY_EDGE = {s.edge_id: s for s in SECTIONS}
-MAINLINE_ROUTE = tuple(s.edge_id for s in SECTIONS)
-RAMP_ROUTE = (RAMP_EDGE, *(s.edge_id for s in SECTIONS if s.x0 >= MP_X))
-METERED_RAMP_ROUTE = (RAMP_EDGE, METER_EDGE, *RAMP_ROUTE[1:])
+# A scenario's [site] table: the geometry of a straight on-ramp like the study's
+SITE_KEYS = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m")
+MIN_MERGE_AREA_M = 50.0
+MAX_LENGTH_M = 20000.0
 
 
-def section_at(x: float) -> Section:
-    """The mainline section that contains x (x = END_X belongs to the last one)."""
-    for s in SECTIONS:
-        if s.x0 <= x < s.x1:
-            return s
-    if x == END_X:
-        return SECTIONS[-1]
-    raise ValueError(f"x = {x} m is outside the mainline (0..{END_X} m)")
+def site_from_table(table: Mapping[str, Any], where: str) -> Site:
+    """The site of a scenario's ``[site]`` table (absent keys: the study's values), checked
+    for what the geometry alone decides; :func:`check_holds` checks it against the plan."""
+    unknown = sorted(set(table) - set(SITE_KEYS))
+    if unknown:
+        raise SiteError(f"{where}: [site] has no key {unknown[0]!r}; known: {', '.join(SITE_KEYS)}")
+    values = dict(table)
+    name = values.pop("name", "custom")
+    if not isinstance(name, str) or not name.strip():
+        raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
+    for key, v in values.items():
+        if not (is_number(v) and 0 < v <= MAX_LENGTH_M):
+            raise SiteError(f"{where}: site.{key} = {v!r} must be metres in (0, {MAX_LENGTH_M:g}]")
+    site = Site(name=name.strip(), **{k: float(v) for k, v in values.items()})
+    _check_geometry(site, where)
+    return site
 
 
-def sections_overlapping(x0: float, x1: float) -> tuple[Section, ...]:
-    """Sections that share more than a point with [x0, x1]: the rounded-out segment."""
-    return tuple(s for s in SECTIONS if s.x1 > x0 and s.x0 < x1)
+def _check_geometry(site: Site, where: str) -> None:
+    need_up = site.cell_from_x + SECTION_M  # the entry and control loops and a first cell
+    if site.upstream_m < need_up:
+        raise SiteError(
+            f"{where}: site.upstream_m = {site.upstream_m:g} is too short: the measurement "
+            f"needs {need_up:g} m upstream of MP (loops at {site.main_entry_x:g} and "
+            f"{site.control_x:g} m); give more"
+        )
+    if site.merge_area_m < MIN_MERGE_AREA_M:
+        raise SiteError(
+            f"{where}: site.merge_area_m = {site.merge_area_m:g}: an acceleration lane shorter "
+            f"than {MIN_MERGE_AREA_M:g} m leaves no room to merge"
+        )
+    if site.em_x > site.exit_x:
+        need = site.d_prime_m - site.merge_area_m + site.exit_offset_m
+        raise SiteError(
+            f"{where}: site.downstream_m = {site.downstream_m:g} ends before EM (d' = "
+            f"{site.d_prime_m:g} m after MP) and the exit loop {site.exit_offset_m:g} m before "
+            f"the end: give at least {need:g} m"
+        )
+    if site.wp_to_mp_m >= site.ramp_m:
+        raise SiteError(
+            f"{where}: site.wp_to_mp_m = {site.wp_to_mp_m:g} puts the WP before the ramp's "
+            f"start (ramp {site.ramp_m:g} m)"
+        )
 
 
-def static_ban_sections() -> tuple[Section, ...]:
-    """Sections whose inner lane may never change right (towards the outer lane)."""
-    return sections_overlapping(STATIC_BAN_START_X, EM_X)
+def check_holds(
+    site: Site, d_m: float, v_c_kmh: float, a_launch_mps2: float, queue_m: float, stop_m: float
+) -> None:
+    """The site holds the plan: the WP's run-up reaches v_C, the ramp behind it holds n_max
+    and the stopping distance, and the mainline upstream of MP holds the control segment d."""
+    run_up_m = (v_c_kmh / KMH_PER_MPS) ** 2 / (2 * a_launch_mps2)
+    if site.wp_to_mp_m < run_up_m:
+        raise SiteError(
+            f"site {site.name!r}: WP {site.wp_to_mp_m:g} m before MP is too short to reach "
+            f"v_C = {v_c_kmh:.1f} km/h at {a_launch_mps2:.2f} m/s^2: it needs {run_up_m:.0f} m"
+        )
+    behind_m = queue_m + stop_m
+    if site.wp_pos_m < behind_m:
+        raise SiteError(
+            f"site {site.name!r}: ramp {site.ramp_m:g} m: the WP needs {site.wp_to_mp_m:g} m "
+            f"plus {queue_m:.0f} m of queue and {stop_m:.0f} m to stop behind it; give a ramp "
+            f"of at least {site.wp_to_mp_m + behind_m:.0f} m"
+        )
+    if d_m + site.main_entry_x > site.mp_x:
+        raise SiteError(
+            f"site {site.name!r}: the mainline upstream of MP ({site.upstream_m:g} m) is "
+            f"shorter than the plan's d = {d_m:.0f} m plus the {site.main_entry_x:g} m entry"
+        )
 
 
-def mainline_x(edge_id: str, lane_pos_m: float) -> float | None:
-    """Mainline coordinate of a position on an edge; the ramp maps to x = MP - (700 - pos)."""
-    s = SECTION_BY_EDGE.get(edge_id)
-    if s is not None:
-        return s.x0 + lane_pos_m
-    if edge_id == RAMP_EDGE:
-        return MP_X - (RAMP_M - lane_pos_m)
-    if edge_id == METER_EDGE:
-        return MP_X - (WP_TO_MP_M - lane_pos_m)
-    return None
+_DESCRIBED = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m")
+STUDY = Site()
 
 
 # -- network sources ---------------------------------------------------------------------
@@ -171,20 +330,23 @@ def mainline_x(edge_id: str, lane_pos_m: float) -> float | None:
 BANNED_CHANGE_CLASSES = ("emergency", "authority")
 
 
-def plain_xml(metered: bool = False) -> dict[str, str]:
+def plain_xml(site: Site, metered: bool = False) -> dict[str, str]:
     """The netconvert plain-XML sources: {'nod': ..., 'edg': ..., 'con': ...}; ``metered``:
     the ramp cut at the WP by the meter's traffic light."""
-    ramp_mps = RAMP_KMH / KMH_PER_MPS
-    nodes = [f'    <node id="n{i}" x="{x:.2f}" y="0.00" type="priority"/>' for i, x in _nodes()]
-    # The ramp starts 700 m upstream of MP, offset to the right, and runs straight into MP;
-    # its length is set explicitly so that the geometry's slant does not change it.
-    nodes.append(f'    <node id="ramp_start" x="{MP_X - RAMP_M:.2f}" y="-40.00" type="priority"/>')
-    node_of = {x: f"n{i}" for i, x in _nodes()}
-    edges = _mainline_edges(node_of)
-    ramp_to, ramp_m = node_of[MP_X], RAMP_M
+    ramp_mps = site.ramp_kmh / KMH_PER_MPS
+    points = list(enumerate(site.cut_points()))
+    nodes = [f'    <node id="n{i}" x="{x:.2f}" y="0.00" type="priority"/>' for i, x in points]
+    # The ramp starts its length upstream of MP, offset to the right, and runs straight into
+    # MP; its length is set explicitly so that the geometry's slant does not change it.
+    nodes.append(
+        f'    <node id="ramp_start" x="{site.mp_x - site.ramp_m:.2f}" y="-40.00" type="priority"/>'
+    )
+    node_of = {x: f"n{i}" for i, x in points}
+    edges = _mainline_edges(site, node_of)
+    ramp_to, ramp_m = node_of[site.mp_x], site.ramp_m
     if metered:
-        ramp_to, ramp_m = METER_TLS, RAMP_M - WP_TO_MP_M
-        _add_meter(nodes, edges, node_of[MP_X], ramp_mps)
+        ramp_to, ramp_m = METER_TLS, site.wp_pos_m
+        _add_meter(site, nodes, edges, node_of[site.mp_x], ramp_mps)
     edges.append(
         f'    <edge id="{RAMP_EDGE}" from="ramp_start" to="{ramp_to}" numLanes="1" '
         f'speed="{ramp_mps:.4f}" length="{ramp_m:.2f}"/>'
@@ -198,17 +360,17 @@ def plain_xml(metered: bool = False) -> dict[str, str]:
             + f"\n</{root}>\n"
         )
 
-    cons = _connections(metered)
+    cons = _connections(site, metered)
     return {"nod": doc("nodes", nodes), "edg": doc("edges", edges), "con": doc("connections", cons)}
 
 
-def _mainline_edges(node_of: dict[float, str]) -> list[str]:
+def _mainline_edges(site: Site, node_of: dict[float, str]) -> list[str]:
     """One edge per section; the static ban on the inner lane where it applies."""
-    main_mps = MAINLINE_KMH / KMH_PER_MPS
-    static = {s.edge_id for s in static_ban_sections()}
+    main_mps = site.mainline_kmh / KMH_PER_MPS
+    static = {s.edge_id for s in site.static_ban_sections()}
     banned = " ".join(BANNED_CHANGE_CLASSES)
     edges = []
-    for s in SECTIONS:
+    for s in site.sections:
         lanes = []
         if s.edge_id in static:
             lanes.append(f'        <lane index="{s.inner_lane}" changeRight="{banned}"/>')
@@ -221,11 +383,11 @@ def _mainline_edges(node_of: dict[float, str]) -> list[str]:
     return edges
 
 
-def _connections(metered: bool) -> list[str]:
+def _connections(site: Site, metered: bool) -> list[str]:
     """Lane by lane along the mainline, and the ramp (through the meter) onto the
     acceleration lane."""
     cons = []
-    for a, b in itertools.pairwise(SECTIONS):
+    for a, b in itertools.pairwise(site.sections):
         # Lane by lane, the outer and inner lanes keep their roles: entering the merging area
         # they shift up by one (the acceleration lane is 0 there), leaving it they shift down
         # and the acceleration lane ends.
@@ -244,28 +406,26 @@ def _connections(metered: bool) -> list[str]:
             f'    <connection from="{RAMP_EDGE}" to="{METER_EDGE}" fromLane="0" toLane="0"/>'
         )
     cons.append(
-        f'    <connection from="{last_ramp}" to="{section_at(MP_X).edge_id}" fromLane="0" '
-        'toLane="0"/>'
+        f'    <connection from="{last_ramp}" to="{site.section_at(site.mp_x).edge_id}" '
+        'fromLane="0" toLane="0"/>'
     )
     return cons
 
 
-def _add_meter(nodes: list[str], edges: list[str], mp_node: str, ramp_mps: float) -> None:
+def _add_meter(
+    site: Site, nodes: list[str], edges: list[str], mp_node: str, ramp_mps: float
+) -> None:
     """The meter's traffic-light node at the WP, on the straight ramp, and the ramp's last
-    260 m from it to MP."""
-    share = (RAMP_M - WP_TO_MP_M) / RAMP_M
+    stretch from it to MP."""
+    share = site.wp_pos_m / site.ramp_m
     nodes.append(
-        f'    <node id="{METER_TLS}" x="{MP_X - WP_TO_MP_M:.2f}" y="{-40.0 * (1 - share):.2f}" '
+        f'    <node id="{METER_TLS}" x="{site.wp_x:.2f}" y="{-40.0 * (1 - share):.2f}" '
         'type="traffic_light"/>'
     )
     edges.append(
         f'    <edge id="{METER_EDGE}" from="{METER_TLS}" to="{mp_node}" numLanes="1" '
-        f'speed="{ramp_mps:.4f}" length="{WP_TO_MP_M:.2f}"/>'
+        f'speed="{ramp_mps:.4f}" length="{site.wp_to_mp_m:.2f}"/>'
     )
-
-
-def _nodes() -> list[tuple[int, float]]:
-    return list(enumerate(_cut_points()))
 
 
 def netconvert_binary() -> Path:
@@ -275,12 +435,14 @@ def netconvert_binary() -> Path:
     return Path(sumo.SUMO_HOME) / "bin" / "netconvert"
 
 
-def build_network(out_dir: Path = NETWORK_DIR, *, metered: bool = False) -> Path:
+def build_network(
+    site: Site, out_dir: Path = NETWORK_DIR, *, metered: bool = False, stem: str | None = None
+) -> Path:
     """Write the plain-XML sources and run netconvert; returns the .net.xml path."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    stem = (METERED_NET_FILE if metered else NET_FILE).name.removesuffix(".net.xml")
+    stem = stem or ("site_metered" if metered else "site")
     files = {}
-    for kind, text in plain_xml(metered).items():
+    for kind, text in plain_xml(site, metered).items():
         path = out_dir / f"{stem}.{kind}.xml"
         path.write_text(text, encoding="utf-8")
         files[kind] = path
@@ -317,8 +479,8 @@ def build_network(out_dir: Path = NETWORK_DIR, *, metered: bool = False) -> Path
 
 def main() -> int:
     """``python -m comc_sumo.site``: rebuild ``networks/`` with the pinned netconvert."""
-    net, metered = build_network(), build_network(metered=True)
-    print(f"wrote {net} ({len(SECTIONS)} mainline sections + ramp) and {metered} (the ramp "
+    net, metered = build_network(STUDY), build_network(STUDY, metered=True)
+    print(f"wrote {net} ({len(STUDY.sections)} mainline sections + ramp) and {metered} (the ramp "
           f"meter's variant) with {netconvert_binary()}")  # fmt: skip
     return 0
 

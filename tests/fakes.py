@@ -27,7 +27,7 @@ class FakeSimulator:
         self.types[veh] = vtype
 
     def put_mainline(self, veh: str, x: float, speed_mps: float, *, lane: str = "outer", **kw):
-        s = site.section_at(x)
+        s = site.STUDY.section_at(x)
         index = s.outer_lane if lane == "outer" else s.inner_lane
         self.put(veh, s.edge_id, index, x - s.x0, speed_mps, **kw)
 

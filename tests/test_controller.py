@@ -111,7 +111,7 @@ def drive(tmp_path, until_s, *, scenario="1C", hook=None):
             s.lane_id(s.inner_lane): session.lib.lane.getChangePermissions(
                 s.lane_id(s.inner_lane), -1
             )
-            for s in site.SECTIONS
+            for s in site.STUDY.sections
         }
     return ctl, sim, states, final_perms
 
@@ -124,7 +124,7 @@ def assert_nothing_left_behind(sim, final_perms, gone=()):
         assert sim.types.get(veh, "cav") == "cav", veh
     for (veh, name), value in sim.lc_params.items():
         assert value == 1.0, (veh, name)
-    static = {s.lane_id(s.inner_lane) for s in site.static_ban_sections()}
+    static = {s.lane_id(s.inner_lane) for s in site.STUDY.static_ban_sections()}
     for lane, classes in final_perms.items():
         if lane in static:
             assert set(classes) == set(site.BANNED_CHANGE_CLASSES), lane
@@ -136,8 +136,10 @@ def assert_nothing_left_behind(sim, final_perms, gone=()):
 def one_cycle(tmp_path_factory):
     """1C up to 230 s: the first cycle (request near 145 s) runs end to end."""
     plan = load_scenario("1C").plan()
-    sc_x = site.MP_X - plan.d_m
-    covered = {s.lane_id(s.inner_lane) for s in site.sections_overlapping(sc_x, site.EM_X)}
+    sc_x = site.STUDY.mp_x - plan.d_m
+    covered = {
+        s.lane_id(s.inner_lane) for s in site.STUDY.sections_overlapping(sc_x, site.STUDY.em_x)
+    }
 
     def banned_now(t, ctl, lib):
         if ctl.cycle is None:
@@ -145,7 +147,7 @@ def one_cycle(tmp_path_factory):
         return {
             s.lane_id(s.inner_lane): "passenger"
             not in lib.lane.getChangePermissions(s.lane_id(s.inner_lane), -1)
-            for s in site.SECTIONS
+            for s in site.STUDY.sections
         }
 
     ctl, sim, states, final = drive(tmp_path_factory.mktemp("c1"), 230.0, hook=banned_now)
@@ -174,8 +176,8 @@ def test_a_cycle_completes_end_to_end(one_cycle):
     assert first["gap_actual_s"] == pytest.approx(first["gap_pred_release_s"], abs=0.1)
     assert first["gap_actual_s"] >= first["gap_needed_s"]
     members = ctl.member_table()
-    assert (members["x_merge_m"] >= site.MP_X).all()
-    assert (members["x_merge_m"] < site.MERGE_END_X).all()
+    assert (members["x_merge_m"] >= site.STUDY.mp_x).all()
+    assert (members["x_merge_m"] < site.STUDY.merge_end_x).all()
     # a member starts its change at MP when due and is on the outer lane at its midpoint
     half = RunSpec(load_scenario("1C"), COMC, 1, 600.0).lanechange_duration_s / 2
     assert (abs(members["t_merge_s"] - half - members["t_due_mp_s"]) < 0.5).all()
@@ -185,7 +187,7 @@ def test_a_cycle_completes_end_to_end(one_cycle):
 def test_ban_covers_sc_to_em_only_while_the_cycle_runs(one_cycle):
     _, _, states, final, covered = one_cycle
     assert states, "no step with an active cycle"
-    static = {s.lane_id(s.inner_lane) for s in site.static_ban_sections()}
+    static = {s.lane_id(s.inner_lane) for s in site.STUDY.static_ban_sections()}
     for banned in states:
         assert {lane for lane, b in banned.items() if b} == covered | static
     assert covered - static  # the dynamic ban reaches beyond the static one

@@ -15,7 +15,7 @@ from tests.fakes import FakeSimulator
 
 PARAMS = ModelParams()
 PLAN_2C = load_scenario("2C").plan()
-P = PlanInUse.of(PLAN_2C, PARAMS, site.MP_X)
+P = PlanInUse.of(PLAN_2C, PARAMS, site.STUDY.mp_x)
 WP = ControllerConfig().wp_pos_m
 SLOT_M = PARAMS.length_m + PARAMS.cc0_m
 
@@ -86,9 +86,9 @@ def test_request_size(queued, waited, demand_over, blocked, expected):
 
 def _leader_for_gap(t, n, gap_s, x_f, v_f):
     """Place L so that t_F - t_L is exactly gap_s for an F at x_f."""
-    a = dec.appoint(t, n, "F", x_f, v_f, None, P, mp_x=site.MP_X, rate_mps2=1.5, margin_s=0.3)
+    a = dec.appoint(t, n, "F", x_f, v_f, None, P, mp_x=site.STUDY.mp_x, rate_mps2=1.5, margin_s=0.3)
     t_l = a.t_f_target - gap_s
-    return site.MP_X - (t_l - t) * v_f
+    return site.STUDY.mp_x - (t_l - t) * v_f
 
 
 @pytest.mark.parametrize(("delta_s", "appointed"), [(0.01, True), (-0.01, False)])
@@ -98,7 +98,9 @@ def test_appointment_at_the_edge_of_the_gap_criterion(delta_s, appointed):
     needed = (n + 1) * P.h_c_s + 0.3
     x_l = _leader_for_gap(t, n, needed + delta_s, x_f, v_f)
     leader = dec.LeaderSeen("L", x_l, v_f)
-    a = dec.appoint(t, n, "F", x_f, v_f, leader, P, mp_x=site.MP_X, rate_mps2=1.5, margin_s=0.3)
+    a = dec.appoint(
+        t, n, "F", x_f, v_f, leader, P, mp_x=site.STUDY.mp_x, rate_mps2=1.5, margin_s=0.3
+    )
     assert (a is not None) is appointed
     if a is not None:
         assert a.leader == "L" and a.t_f_target == pytest.approx(t + P.d_m / P.v_c_mps)
@@ -109,7 +111,7 @@ def test_appointment_needs_f_faster_than_v_c_and_ignores_a_leader_past_mp():
     x_f = P.sc_x - 100.0
     slow = dec.appoint(1.0, 5, "F", x_f, P.v_c_mps, None, P, mp_x=2000, rate_mps2=1.5, margin_s=0)
     assert slow is None
-    past = dec.LeaderSeen("L", site.MP_X + 5.0, 30.0)
+    past = dec.LeaderSeen("L", site.STUDY.mp_x + 5.0, 30.0)
     a = dec.appoint(1.0, 5, "F", x_f, 33.3, past, P, mp_x=2000, rate_mps2=1.5, margin_s=0)
     assert a is not None and a.t_l_pred == -math.inf and a.leader == "L"
 
@@ -138,12 +140,12 @@ def test_release_without_a_leader_takes_the_whole_platoon():
 
 
 def test_release_is_due_when_the_head_just_makes_its_slot():
-    x_head = site.MP_X - ControllerConfig().wp_to_mp_m
+    x_head = site.STUDY.mp_x - ControllerConfig().wp_to_mp_m
     a_launch = 0.8 * PARAMS.a_max_mps2
-    run_up = (site.MP_X - x_head) / P.v_c_mps + P.v_c_mps / (2 * a_launch)
+    run_up = (site.STUDY.mp_x - x_head) / P.v_c_mps + P.v_c_mps / (2 * a_launch)
     t_f = 500.0
     t_due = t_f - 14 * P.h_c_s - run_up
-    kw = {"mp_x": site.MP_X, "a_launch_mps2": a_launch, "dt": 0.1}
+    kw = {"mp_x": site.STUDY.mp_x, "a_launch_mps2": a_launch, "dt": 0.1}
     assert dec.release_is_due(t_due - 0.04, t_f, 14, x_head, P, **kw)
     assert not dec.release_is_due(t_due - 0.06, t_f, 14, x_head, P, **kw)
 
@@ -182,7 +184,7 @@ def test_merged_in_gap_is_defined_by_the_gap_not_by_the_leaders_identity():
 
 
 def test_member_status():
-    end = site.MERGE_END_X
+    end = site.STUDY.merge_end_x
     assert dec.member_status(True, True, 2100.0, end) is dec.MemberStatus.MERGED
     assert dec.member_status(True, False, end - 10, end) is dec.MemberStatus.STUCK
     assert dec.member_status(True, False, end - 20, end) is dec.MemberStatus.DRIVING
@@ -233,7 +235,9 @@ def test_a_full_queue_and_a_free_f_start_a_cycle_with_the_ban():
     assert c is not None and c.n_planned == 14 and c.facilitating == "F" and not c.leader
     assert ("lc_mode", "F", 0) in sim.commands
     banned = {row[1] for row in sim.commands if row[0] == "permissions"}
-    assert banned == {s.lane_id(s.inner_lane) for s in site.sections_overlapping(P.sc_x, site.EM_X)}
+    assert banned == {
+        s.lane_id(s.inner_lane) for s in site.STUDY.sections_overlapping(P.sc_x, site.STUDY.em_x)
+    }
 
 
 def test_f_whose_leader_leaves_too_small_a_gap_is_not_appointed():
@@ -281,7 +285,7 @@ def test_release_cut_to_a_short_gap():
     sim.time_s = _release_time(ctl) + 0.05
     # L now predicted to pass MP 6 h_C before F: room for 5
     t_l = c.appointment.t_f_target - 6.0 * P.h_c_s - 1e-6
-    sim.put_mainline("L", site.MP_X - (t_l - sim.time_s) * 30.0, 30.0)
+    sim.put_mainline("L", site.STUDY.mp_x - (t_l - sim.time_s) * 30.0, 30.0)
     c.appointment = type(c.appointment)(**{**c.appointment.__dict__, "leader": "L"})
     sim.watch("L")
     ctl.step()
@@ -322,7 +326,7 @@ def test_abort_when_the_gap_did_not_form():
     c = ctl.cycle
     t = _release_time(ctl) + 0.05
     t_l = c.appointment.t_f_target - 1.5 * P.h_c_s
-    sim.put_mainline("L", site.MP_X - (t_l - t) * 30.0, 30.0)
+    sim.put_mainline("L", site.STUDY.mp_x - (t_l - t) * 30.0, 30.0)
     c.appointment = type(c.appointment)(**{**c.appointment.__dict__, "leader": "L"})
     sim.watch("L")
     assert _abort(ctl, sim, t).reason.startswith(Abort.GAP_NOT_FORMED.value)
@@ -330,7 +334,7 @@ def test_abort_when_the_gap_did_not_form():
 
 def test_abort_when_the_platoon_left_the_wp():
     ctl, sim = queued_controller()
-    sim.put_mainline("r0", site.MP_X + 20.0, 20.0)  # drove off the ramp by itself
+    sim.put_mainline("r0", site.STUDY.mp_x + 20.0, 20.0)  # drove off the ramp by itself
     c = _abort(ctl, sim, ctl.cycle.appointment.t_f_target - 1.0)
     assert c.reason == Abort.PLATOON_LEFT.value
 

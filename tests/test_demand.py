@@ -7,6 +7,7 @@ import pytest
 
 from comc_sumo.demand import MAINLINE, RAMP, make_arrivals, poisson_arrivals, write_routes
 from comc_sumo.errors import ParameterError
+from comc_sumo.site import STUDY
 from comc_sumo.vehicles import VehicleType
 
 
@@ -47,8 +48,8 @@ def test_headways_are_exponential():
 
 def test_route_file_is_byte_identical_for_a_seed(tmp_path):
     a = make_arrivals(const(2000, 300), 600, seed=5)
-    p1 = write_routes(a, VehicleType(), tmp_path / "a.rou.xml.gz")
-    p2 = write_routes(a, VehicleType(), tmp_path / "b.rou.xml.gz")
+    p1 = write_routes(a, VehicleType(), tmp_path / "a.rou.xml.gz", STUDY)
+    p2 = write_routes(a, VehicleType(), tmp_path / "b.rou.xml.gz", STUDY)
     assert p1.read_bytes() == p2.read_bytes()
     text = gzip.decompress(p1.read_bytes()).decode()
     assert text.count("<vehicle ") == len(a) and 'carFollowModel="W99"' in text
@@ -99,10 +100,10 @@ def test_bad_cav_penetration_is_refused():
 
 def test_mixed_route_file_has_both_types(tmp_path):
     arrivals = make_arrivals(const(2000, 300), 120, seed=2, cav_penetration=0.5)
-    text = write_routes(arrivals, VehicleType(), tmp_path / "r.xml").read_text()
+    text = write_routes(arrivals, VehicleType(), tmp_path / "r.xml", STUDY).read_text()
     assert '<vType id="hdv" vClass="private" carFollowModel="Krauss"' in text
     assert text.count('type="hdv"') == sum(not a.cav for a in arrivals) > 0
     only_cavs = write_routes(
-        make_arrivals(const(2000, 300), 120, seed=2), VehicleType(), tmp_path / "c.xml"
+        make_arrivals(const(2000, 300), 120, seed=2), VehicleType(), tmp_path / "c.xml", STUDY
     ).read_text()
     assert 'id="hdv"' not in only_cavs

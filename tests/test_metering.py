@@ -23,6 +23,7 @@ from comc_sumo.metering import (
     write_critical,
 )
 from comc_sumo.scenario import load_scenario, parse_scenario
+from comc_sumo.site import STUDY
 
 S = AlineaSettings(o_target_pct=12.0)
 
@@ -38,7 +39,7 @@ def test_rate_rises_below_target_falls_above_and_is_clipped():
 def test_the_signal_program_gives_the_computed_rate_over_each_interval():
     """The meter as SUMO runs it, rate changes included: greens per interval = r T / 3600."""
     sim = MeterSim()
-    meter = Meter(sim, S)
+    meter = Meter(sim, S, STUDY)
     run_meter(meter, sim, S.interval_s)
     for occupancy in (20.0, 15.0, 14.0, 9.0, 5.0, 12.0):  # the rate moves every interval
         sim.occupancy = [occupancy, occupancy]
@@ -105,7 +106,7 @@ def run_meter(meter, sim, seconds):
 
 def test_meter_follows_the_occupancy_and_flushes_a_long_queue():
     sim = MeterSim()
-    meter = Meter(sim, S)
+    meter = Meter(sim, S, STUDY)
     sim.occupancy = [20.0, 22.0]  # 9 % above target: the rate falls to r_min
     run_meter(meter, sim, 120.0)
     assert meter.rate_vph == S.r_min_vph and meter.log[-1]["occupancy_pct"] == 21.0
@@ -142,9 +143,9 @@ def test_auto_target_is_the_measured_peak_or_a_clear_error(tmp_path, monkeypatch
     import comc_sumo.metering as m
 
     monkeypatch.setattr(m, "CRITICAL_FILE", path)
-    assert AlineaSettings().resolved(5.0).o_target_pct == 11.5
+    assert AlineaSettings().resolved(5.0, STUDY).o_target_pct == 11.5
     with pytest.raises(ComcError, match=r"python -m comc_sumo\.critical --lanechange-duration 2"):
-        AlineaSettings().resolved(2.0)
+        AlineaSettings().resolved(2.0, STUDY)
 
 
 def test_the_alinea_case_is_a_case_of_its_own():

@@ -9,7 +9,7 @@ import pytest
 from comc_sumo import site
 from comc_sumo.cases import BASE, COMC
 from comc_sumo.experiment import RunSpec, sweep_variants
-from comc_sumo.measure import IDEAL_TT_S
+from comc_sumo.measure import ideal_travel_time_s
 from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario, parse_scenario
 from comc_sumo.single_run import run_one
@@ -27,8 +27,8 @@ def base_1a(tmp_path_factory):
 
 
 def test_ideal_times_are_the_spec_values():
-    assert IDEAL_TT_S["mainline"] == pytest.approx(76.2)
-    assert IDEAL_TT_S["ramp"] == pytest.approx(55.2)
+    assert ideal_travel_time_s(site.STUDY)["mainline"] == pytest.approx(76.2)
+    assert ideal_travel_time_s(site.STUDY)["ramp"] == pytest.approx(55.2)
 
 
 def test_summary_has_the_required_keys(base_1a):
@@ -92,7 +92,7 @@ def test_travel_times_are_physical(base_1a):
 def test_speed_cells_cover_the_stated_range(base_1a):
     _, folder, _ = base_1a
     cells = pd.read_csv(folder / "speed_cells.csv")
-    assert cells["x_from_m"].min() == 500.0 and cells["x_to_m"].max() == site.END_X
+    assert cells["x_from_m"].min() == 500.0 and cells["x_to_m"].max() == site.STUDY.end_x
     assert cells["time_from_s"].min() == 0.0 and cells["time_to_s"].max() == SHORT_S
     assert len(cells) == cells["x_from_m"].nunique() * cells["time_from_s"].nunique()
     assert cells["x_from_m"].nunique() == 23  # 500..2700 in 100 m, the last one 40 m long
@@ -162,8 +162,8 @@ def test_realised_rho_counts_changes_on_the_control_segment_while_cycles_run():
     )
     cycles = pd.DataFrame({"t_request_s": [100.0], "t_end_s": [136.0], "d_m": [1000.0]})
     # 5 changes in 30 s of cycle time (three whole 10 s bins) = 600 veh/h; C - q_m = 1000
-    assert realised_rho(changes, cycles, 2079.0, 3079.0) == pytest.approx(0.6)
-    assert math.isnan(realised_rho(changes.iloc[:0], cycles, 2079.0, 3079.0))
+    assert realised_rho(changes, cycles, 2079.0, 3079.0, 2000.0) == pytest.approx(0.6)
+    assert math.isnan(realised_rho(changes.iloc[:0], cycles, 2079.0, 3079.0, 2000.0))
 
 
 def test_sweep_shares_the_base_case_across_rho():

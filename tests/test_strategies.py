@@ -5,7 +5,7 @@ import pytest
 from comc_sumo import site
 from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.controller import decisions as dec
-from comc_sumo.controller.activation import STRETCH_FROM_X, WherePays
+from comc_sumo.controller.activation import STRETCH_LEAD_M, WherePays
 from comc_sumo.controller.state import Phase, PlanInUse
 from comc_sumo.params import ModelParams
 from comc_sumo.scenario import load_scenario
@@ -14,10 +14,11 @@ from tests.fakes import FakeSimulator
 
 PARAMS = ModelParams()
 PLAN_2C = load_scenario("2C").plan()
-P = PlanInUse.of(PLAN_2C, PARAMS, site.MP_X)
+P = PlanInUse.of(PLAN_2C, PARAMS, site.STUDY.mp_x)
 CFG = ControllerConfig(demand_end_s=7200.0)
 WP = CFG.wp_pos_m
-WP_X = site.mainline_x(site.RAMP_EDGE, WP)
+WP_X = site.STUDY.mainline_x(site.RAMP_EDGE, WP)
+STRETCH_FROM_X = site.STUDY.mp_x - STRETCH_LEAD_M
 SLOT_M = CFG.queue_spacing_m
 A_LAUNCH = CFG.launch_accel_fraction * PARAMS.a_max_mps2
 
@@ -36,7 +37,7 @@ def test_time_to_rest_cruises_then_brakes():
 def _joining(approaching, n_queued=13, t=0.0):
     tail_x = WP_X - (n_queued - 1) * SLOT_M
     return dec.joining_in_time(
-        t, n_queued, tail_x, approaching, P, mp_x=site.MP_X, a_launch_mps2=A_LAUNCH,
+        t, n_queued, tail_x, approaching, P, mp_x=site.STUDY.mp_x, a_launch_mps2=A_LAUNCH,
         spacing_m=SLOT_M, decel_mps2=CFG.stop_decel_mps2,
     )  # fmt: skip
 
@@ -45,7 +46,7 @@ def test_a_vehicle_counts_when_it_is_at_rest_before_its_launch():
     tail_x = WP_X - 12 * SLOT_M
     slot_x = tail_x - SLOT_M
     t_f = P.d_m / P.v_c_mps
-    launch = t_f - P.h_c_s - dec.run_up_s(slot_x, site.MP_X, P.v_c_mps, A_LAUNCH)
+    launch = t_f - P.h_c_s - dec.run_up_s(slot_x, site.STUDY.mp_x, P.v_c_mps, A_LAUNCH)
     v = 16.0
 
     def x_arriving_at(t_rest):  # where a vehicle at speed v is that comes to rest at t_rest
@@ -94,7 +95,7 @@ def test_predictive_requests_for_a_member_still_coming_paper_waits():
 
 def _to_release(ctl, sim):
     c = ctl.cycle
-    run_up = dec.run_up_s(WP_X, site.MP_X, P.v_c_mps, ctl.a_launch)
+    run_up = dec.run_up_s(WP_X, site.STUDY.mp_x, P.v_c_mps, ctl.a_launch)
     sim.time_s = c.t_f_target - c.n_planned * P.h_c_s - run_up + 0.05
     ctl.step()
     return c
@@ -125,7 +126,7 @@ def test_a_member_whose_launch_time_passed_waits_for_the_next_cycle():
 
 def test_flexible_appointment_takes_the_next_candidate_whose_gap_holds():
     plan = load_scenario("1A").plan()  # n = 4: a gap behind the first candidate holds them
-    p = PlanInUse.of(plan, PARAMS, site.MP_X)
+    p = PlanInUse.of(plan, PARAMS, site.STUDY.mp_x)
     sim = FakeSimulator(10.0)
     for k in range(plan.n):
         sim.put_ramp(f"r{k}", WP - k * SLOT_M)
@@ -151,7 +152,7 @@ def test_f_slows_further_when_its_leader_falls_behind():
     # L appears ahead of F, slower than F's plan allows for 14 vehicles
     t = sim.time_s + 0.1
     sim.time_s = t
-    x_l = site.MP_X - 100.0
+    x_l = site.STUDY.mp_x - 100.0
     sim.put_mainline("L", x_l, 2.0)
     c.appointment = type(c.appointment)(**{**c.appointment.__dict__, "leader": "L"})
     sim.watch("L")
@@ -161,13 +162,13 @@ def test_f_slows_further_when_its_leader_falls_behind():
 
 
 def test_speed_to_arrive_meets_the_target_within_its_bounds():
-    t, x, v = 0.0, site.MP_X - 500.0, P.v_c_mps
+    t, x, v = 0.0, site.STUDY.mp_x - 500.0, P.v_c_mps
     for target in (25.0, 30.0):
-        v_new = dec.speed_to_arrive(t, x, v, site.MP_X, target, P.v_c_mps, 1.5)
-        assert arrival_if_changing_now(t, x, v, site.MP_X, v_new, 1.5) == pytest.approx(
+        v_new = dec.speed_to_arrive(t, x, v, site.STUDY.mp_x, target, P.v_c_mps, 1.5)
+        assert arrival_if_changing_now(t, x, v, site.STUDY.mp_x, v_new, 1.5) == pytest.approx(
             target, abs=1e-6
         )
-    floor = dec.speed_to_arrive(t, x, v, site.MP_X, 1e4, P.v_c_mps, 1.5)
+    floor = dec.speed_to_arrive(t, x, v, site.STUDY.mp_x, 1e4, P.v_c_mps, 1.5)
     assert floor == pytest.approx(dec.F_FLOOR_FRACTION * P.v_c_mps)
 
 

@@ -10,21 +10,22 @@ from the demand, which CoMC does not change. The rule and its numbers: ``docs/st
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from comc_sumo import site
 from comc_sumo.controller.decisions import TIME_EPS_S, activation_next, merge_area_delay_cost
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H
 from comc_sumo.plan import Plan
+from comc_sumo.site import Section
 
 if TYPE_CHECKING:
     from comc_sumo.controller.core import ControllerConfig
 
-# the measured stretch: where the base's merging delay accrues (speed contours)
-STRETCH_FROM_X = site.MP_X - 200.0
-STRETCH_TO_X = site.MERGE_END_X
+# the measured stretch: where the base's merging delay accrues (speed contours), from this
+# far upstream of MP to the end of the acceleration lane
+STRETCH_LEAD_M = 200.0
 CLEAR_WINDOW_S = 30.0  # after switching on, the stretch must flow at v_C this long
 
 
@@ -53,12 +54,20 @@ class WherePays:
     """CoMC on where the merge area's measured delay exceeds the plan's own cost."""
 
     def __init__(
-        self, plan: Plan, v_o_mps: float, *, window_s: float, band: float, max_clear_s: float
+        self,
+        plan: Plan,
+        v_o_mps: float,
+        stretch: Sequence[Section],
+        *,
+        window_s: float,
+        band: float,
+        max_clear_s: float,
     ):
         self.plan_cost_s_per_h = (plan.sum_delay_main_s + plan.sum_delay_ramp_s) * (
             plan.cycles_per_hour
         )
         self.v_o_mps = v_o_mps
+        self.stretch = tuple(stretch)  # the sections the merge-area cost is measured on
         self.window_s = window_s
         self.band = band
         self.max_clear_s = max_clear_s
@@ -87,7 +96,7 @@ class WherePays:
 
     def _sample_speeds(self, t: float, sim: Simulator, window_s: float) -> None:
         total, n = 0.0, 0
-        for s in site.sections_overlapping(STRETCH_FROM_X, STRETCH_TO_X):
+        for s in self.stretch:
             for lane in range(s.lanes):
                 for _, st in sim.lane_states(s.lane_id(lane)):
                     total += st.speed_mps
@@ -106,7 +115,7 @@ class WherePays:
         inflow = self._inflow_vph()
         cost = None
         if not self.on:
-            length_m = STRETCH_TO_X - STRETCH_FROM_X
+            length_m = self.stretch[-1].x1 - self.stretch[0].x0
             cost = merge_area_delay_cost(inflow, length_m, self._mean_speed_mps(), self.v_o_mps)
         on = activation_next(
             self.on, cost, self.plan_cost_s_per_h, inflow, self._inflow_at_on_vph, self.band
@@ -157,6 +166,7 @@ def make_activation(kind: str, plan: Plan, v_o_mps: float, cfg: ControllerConfig
         return WherePays(
             plan,
             v_o_mps,
+            cfg.site.sections_overlapping(cfg.site.mp_x - STRETCH_LEAD_M, cfg.site.merge_end_x),
             window_s=cfg.activation_window_s,
             band=cfg.activation_band,
             max_clear_s=cfg.max_hold_s,

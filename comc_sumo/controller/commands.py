@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from comc_sumo import site
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
+from comc_sumo.site import BANNED_CHANGE_CLASSES, RAMP_EDGE, Site
 from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
 NO_LANE_CHANGES = 0  # lane-change mode 0: no changes at all: F keeps its lane for the whole cycle
@@ -28,7 +28,7 @@ class Commands:
     def queue_at_wp(self, veh: str, wp_pos_m: float) -> None:
         """A ramp CAV stops at the WP and queues as the collision-free queue type."""
         self.sim.set_type(veh, QUEUE_TYPE_ID)
-        self.sim.stop_at(veh, site.RAMP_EDGE, wp_pos_m)
+        self.sim.stop_at(veh, RAMP_EDGE, wp_pos_m)
 
     def let_go(self, veh: str) -> None:
         """A registered or approaching ramp CAV leaves control for good, on its own type."""
@@ -40,7 +40,7 @@ class Commands:
         """No inner -> outer changes out of these lanes; returns what was allowed before.
 
         The ban is a command to CAVs: human drivers (vClass private) may still change."""
-        allowed = (*site.BANNED_CHANGE_CLASSES, HUMAN_VCLASS)
+        allowed = (*BANNED_CHANGE_CLASSES, HUMAN_VCLASS)
         banned = {}
         for lane in lanes:
             banned[lane] = self.sim.change_permissions(lane, -1)
@@ -99,6 +99,6 @@ class Commands:
         self.sim.set_lc_parameter(m.veh, "lcAssertive", 1.0)
 
 
-def ban_lanes(x0: float, x1: float) -> Sequence[str]:
+def ban_lanes(site: Site, x0: float, x1: float) -> Sequence[str]:
     """The inner lanes of every section overlapping [x0, x1]: where the ban applies."""
     return [s.lane_id(s.inner_lane) for s in site.sections_overlapping(x0, x1)]

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from comc_sumo import site
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import make_activation
 from comc_sumo.controller.commands import Commands, ban_lanes
@@ -42,9 +41,10 @@ from comc_sumo.controller.strategy import DEFAULT_STRATEGY, Strategy, strategy_n
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import KMH_PER_MPS, ModelParams
 from comc_sumo.plan import Plan
+from comc_sumo.site import RAMP_EDGE, STUDY, Site
 from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
 
-RAMP_LANE = f"{site.RAMP_EDGE}_0"
+RAMP_LANE = f"{RAMP_EDGE}_0"
 Queue = list[tuple[str, VehicleState]]
 
 
@@ -52,7 +52,7 @@ Queue = list[tuple[str, VehicleState]]
 class ControllerConfig:
     """Choices of the controller that the plan does not fix (``docs/design.md``: why)."""
 
-    wp_to_mp_m: float = site.WP_TO_MP_M
+    site: Site = STUDY  # geometry, WP and sections (comc_sumo.site)
     launch_accel_fraction: float = 0.8  # of a_max: headroom for the position feedback
     speed_change_rate_mps2: float = 1.5  # F's comfortable deceleration to v_C
     tracking_tau_s: float = 2.0  # time constant of the position feedback
@@ -89,9 +89,13 @@ class ControllerConfig:
     trace_followers: int = 30
 
     @property
+    def wp_to_mp_m(self) -> float:
+        return self.site.wp_to_mp_m
+
+    @property
     def wp_pos_m(self) -> float:
         """WP as a position on the ramp edge."""
-        return site.RAMP_M - self.wp_to_mp_m
+        return self.site.wp_pos_m
 
 
 class CoMCController:
@@ -113,10 +117,12 @@ class CoMCController:
                 f"WP-to-MP run-up {cfg.wp_to_mp_m} m cannot bring the platoon to v_C = "
                 f"{plan.v_c_kmh:.1f} km/h at {self.a_launch:.2f} m/s^2"
             )
-        self.active = PlanInUse.of(plan, params, site.MP_X)
+        self.site = cfg.site
+        self.active = PlanInUse.of(plan, params, self.site.mp_x)
         self.planner = make_planner(
             cfg.plan_mode,
             params,
+            self.site,
             self._reachable,
             window_s=cfg.estimate_window_s,
             min_rho_cycle_time_s=cfg.min_rho_cycle_time_s,
@@ -124,7 +130,7 @@ class CoMCController:
         )
         self.commands = Commands(sim, params, cfg.lc_assertive)
         self.activation = make_activation(self.strategy.activation, plan, params.v_o_mps, cfg)
-        self.recorder = Recorder()
+        self.recorder = Recorder(self.site)
         self.counters = Counters()
         self.cycle: Cycle | None = None
         self.cycles: list[Cycle] = []
@@ -178,7 +184,7 @@ class CoMCController:
         for veh in self.sim.departed():
             if self.sim.vehicle_type(veh) == HUMAN_TYPE_ID:
                 self.ramp.human.add(veh)
-            elif self.sim.depart_edge(veh) == site.RAMP_EDGE:
+            elif self.sim.depart_edge(veh) == RAMP_EDGE:
                 if self.counters.flushed:
                     self.counters.flushed += 1  # the controller has stood down: drive on
                 elif not self.activation.on:
@@ -263,10 +269,10 @@ class CoMCController:
     def _candidates(self) -> list[tuple[str, float]]:
         """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
         sc_x, out = self.active.sc_x, []
-        for s in site.sections_overlapping(
+        for s in self.site.sections_overlapping(
             sc_x - dec.CANDIDATE_WINDOW_M, sc_x + dec.CANDIDATE_WINDOW_M
         ):
-            if s.x1 > site.MP_X:
+            if s.x1 > self.site.mp_x:
                 continue
             out += [
                 (veh, s.x0 + st.pos_m)
@@ -293,18 +299,20 @@ class CoMCController:
         f_state = self.sim.state(f)
         if f_state is None:
             return None
-        lead = self.sim.leader(f, site.MP_X - x_f + dec.LEADER_REACH_M)
+        lead = self.sim.leader(f, self.site.mp_x - x_f + dec.LEADER_REACH_M)
         leader = None
         if lead is not None:
             l_state = self.sim.state(lead[0])
             x_l = x_f + lead[1] + self.params.length_m
             leader = dec.LeaderSeen(lead[0], x_l, l_state.speed_mps if l_state else None)
         return self.strategy.appointment.appoint(
-            t, n, f, x_f, f_state.speed_mps, leader, self.active, site.MP_X, self.cfg
+            t, n, f, x_f, f_state.speed_mps, leader, self.active, self.site.mp_x, self.cfg
         )
 
     def _start_cycle(self, t: float, a: Appointment, queue: tuple[str, ...], t_due: float) -> None:
-        banned = self.commands.ban_right_changes(ban_lanes(self.active.sc_x, site.EM_X))
+        banned = self.commands.ban_right_changes(
+            ban_lanes(self.site, self.active.sc_x, self.site.em_x)
+        )
         c = Cycle(
             cycle_id=len(self.cycles) + 1,
             t_request=t,
@@ -376,11 +384,11 @@ def joining_vehicles(
 ) -> Queue:
     """Of the CAVs moving up behind the queue, those within announce range that the
     strategy's request counts on (none for ``paper``)."""
-    wp_x = site.mainline_x(site.RAMP_EDGE, cfg.wp_pos_m)
+    where = cfg.site
     near = [
         (veh, st)
         for veh, st in approaching
-        if wp_x - site.mainline_x(st.edge, st.pos_m) <= cfg.announce_range_m
+        if where.wp_x - where.mainline_x(st.edge, st.pos_m) <= cfg.announce_range_m
     ]
     if not near:
         return []
@@ -388,11 +396,11 @@ def joining_vehicles(
     k = strategy.request.joining(
         t,
         len(queue),
-        site.mainline_x(tail.edge, tail.pos_m),
-        [(site.mainline_x(st.edge, st.pos_m), st.speed_mps) for _, st in near],
+        where.mainline_x(tail.edge, tail.pos_m),
+        [(where.mainline_x(st.edge, st.pos_m), st.speed_mps) for _, st in near],
         plan,
         cfg,
         a_launch,
-        site.MP_X,
+        where.mp_x,
     )
     return near[:k]

@@ -11,7 +11,6 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Protocol
 
-from comc_sumo import site
 from comc_sumo.controller.decisions import TIME_EPS_S, rho_estimate
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Cycle, PlanInUse
@@ -19,6 +18,7 @@ from comc_sumo.errors import ParameterError
 from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H, ModelParams
 from comc_sumo.plan import Plan, solve_plan
+from comc_sumo.site import Site
 
 PLAN_MODES = ("fixed", "adaptive")
 
@@ -67,13 +67,14 @@ class AdaptivePlanner:
     def __init__(
         self,
         params: ModelParams,
+        site: Site,
         usable: Callable[[Plan], bool],
         *,
         window_s: float,
         min_rho_cycle_time_s: float,
         min_rho: float,
     ) -> None:
-        self.params = params
+        self.params, self.site = params, site
         self.usable = usable  # the controller's own check (the WP run-up reaches v_C)
         self.window_s = window_s
         self.min_rho_cycle_time_s = min_rho_cycle_time_s
@@ -93,8 +94,8 @@ class AdaptivePlanner:
 
     def observe_cycle(self, cycle: Cycle, sim: Simulator) -> None:
         """Who changed from the outer to the inner lane on SC..MP since the cycle began."""
-        for s in site.sections_overlapping(cycle.plan.sc_x, site.MP_X):
-            if s.x1 > site.MP_X:
+        for s in self.site.sections_overlapping(cycle.plan.sc_x, self.site.mp_x):
+            if s.x1 > self.site.mp_x:
                 continue
             cycle.changed_in.update(
                 v for v in sim.lane_vehicles(s.lane_id(s.inner_lane)) if v in cycle.seen_outer
@@ -127,7 +128,7 @@ class AdaptivePlanner:
                 return current
             row.update(action="changed", v_c_kmh=result.v_c_kmh, d_m=result.d_m, n=result.n)
             self.log.append(row)
-            return PlanInUse.of(result, self.params, site.MP_X)
+            return PlanInUse.of(result, self.params, self.site.mp_x)
         if self.log and self.log[-1]["action"] == "fallback":
             return current  # said once until the estimate has a plan again
         reason = result.reason if result is not None else "no flow counted"
@@ -140,6 +141,7 @@ class AdaptivePlanner:
 def make_planner(
     mode: str,
     params: ModelParams,
+    site: Site,
     usable: Callable[[Plan], bool],
     *,
     window_s: float,
@@ -151,6 +153,7 @@ def make_planner(
     if mode == "adaptive":
         return AdaptivePlanner(
             params,
+            site,
             usable,
             window_s=window_s,
             min_rho_cycle_time_s=min_rho_cycle_time_s,

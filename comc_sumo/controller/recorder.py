@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from comc_sumo import site
 from comc_sumo.controller.simulator import VehicleState
 from comc_sumo.controller.state import Cycle, Member, Outcome, Role
+from comc_sumo.site import Site
 
 TRACE_COLUMNS = ["cycle", "time_s", "id", "role", "x_m", "speed_mps", "edge", "lane"]
 
@@ -30,7 +30,8 @@ class Counters:
 
 
 class Recorder:
-    def __init__(self) -> None:
+    def __init__(self, site: Site) -> None:
+        self.site = site
         self.trace: list[tuple] = []
 
     def record_trace(self, c: Cycle, t: float, states: Mapping[str, VehicleState]) -> None:
@@ -43,7 +44,7 @@ class Recorder:
             st = states.get(veh)
             if st is None:
                 continue
-            x = site.mainline_x(st.edge, st.pos_m)
+            x = self.site.mainline_x(st.edge, st.pos_m)
             self.trace.append((c.cycle_id, t, veh, role.value, x, st.speed_mps, st.edge, st.lane))
 
     def trace_table(self) -> pd.DataFrame:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from comc_sumo import site
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.commands import Commands
 from comc_sumo.controller.recorder import Recorder
@@ -18,6 +17,7 @@ from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import Abort, Cycle, Ending, Member, Outcome, Phase, RampBook
 from comc_sumo.controller.strategy import Strategy
 from comc_sumo.params import ModelParams
+from comc_sumo.site import RAMP_EDGE
 from comc_sumo.trajectory import launch_to_arrive, speed_change, tracking_speed
 
 States = Mapping[str, VehicleState]
@@ -36,6 +36,7 @@ class CycleRunner:
         a_launch_mps2: float,
     ) -> None:
         self.sim, self.commands, self.params, self.cfg = sim, commands, params, cfg
+        self.site = cfg.site
         self.strategy, self.ramp, self.recorder = strategy, ramp, recorder
         self.a_launch = a_launch_mps2
         self.dt = sim.step_length_s
@@ -51,7 +52,7 @@ class CycleRunner:
         f_state = states.get(c.facilitating)
         if f_state is None:
             return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
-        x_f = site.mainline_x(f_state.edge, f_state.pos_m)
+        x_f = self.site.mainline_x(f_state.edge, f_state.pos_m)
         self._note_crossings(c, t, states, x_f)
         t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
         if self.strategy.appointment.adapts_facilitating:
@@ -68,17 +69,19 @@ class CycleRunner:
         return True
 
     def _note_crossings(self, c: Cycle, t: float, states: States, x_f: float) -> None:
-        if math.isnan(c.t_pass_d_star) and x_f >= site.MP_X - c.appointment.d_star_m:
+        if math.isnan(c.t_pass_d_star) and x_f >= self.site.mp_x - c.appointment.d_star_m:
             c.t_pass_d_star = t
-        if math.isnan(c.t_f_mp) and x_f >= site.MP_X:
+        if math.isnan(c.t_f_mp) and x_f >= self.site.mp_x:
             speed = max(states[c.facilitating].speed_mps, dec.MIN_SPEED_MPS)
-            c.t_f_mp = t - (x_f - site.MP_X) / speed
+            c.t_f_mp = t - (x_f - self.site.mp_x) / speed
         if c.leader and math.isnan(c.t_l_mp):
             l_state = states.get(c.leader)
             if l_state is not None:
-                x_l = site.mainline_x(l_state.edge, l_state.pos_m)
-                if x_l is not None and x_l >= site.MP_X:
-                    c.t_l_mp = t - (x_l - site.MP_X) / max(l_state.speed_mps, dec.MIN_SPEED_MPS)
+                x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
+                if x_l is not None and x_l >= self.site.mp_x:
+                    c.t_l_mp = t - (x_l - self.site.mp_x) / max(
+                        l_state.speed_mps, dec.MIN_SPEED_MPS
+                    )
 
     def _steer_facilitating(self, c: Cycle, t: float, x_f: float, st: VehicleState) -> float:
         """Brake F when braking now meets t_F, then track the reference; returns F's ETA."""
@@ -86,7 +89,14 @@ class CycleRunner:
         if c.f_ref is None:
             t_target = c.t_f_target
             if not dec.facilitating_brakes_now(
-                t, x_f, st.speed_mps, t_target, c.plan, mp_x=site.MP_X, rate_mps2=rate, dt=self.dt
+                t,
+                x_f,
+                st.speed_mps,
+                t_target,
+                c.plan,
+                mp_x=self.site.mp_x,
+                rate_mps2=rate,
+                dt=self.dt,
             ):
                 return t_target
             c.f_ref, c.t_brake = speed_change(t, x_f, st.speed_mps, v_c, rate), t
@@ -97,7 +107,7 @@ class CycleRunner:
         if not math.isnan(c.t_f_mp):
             return c.t_f_mp
         lag_s = (c.f_ref.x(t) - x_f) / v_c
-        return c.f_ref.time_at(site.MP_X) + max(lag_s, 0.0)
+        return c.f_ref.time_at(self.site.mp_x) + max(lag_s, 0.0)
 
     def _adapt_facilitating(
         self, c: Cycle, t: float, x_f: float, st: VehicleState, t_f_pred: float, states: States
@@ -107,11 +117,11 @@ class CycleRunner:
         l_state = states.get(c.leader) if c.leader else None
         if l_state is None or not math.isnan(c.t_f_mp):
             return t_f_pred
-        x_l = site.mainline_x(l_state.edge, l_state.pos_m)
-        if x_l is None or x_l >= site.MP_X:
+        x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
+        if x_l is None or x_l >= self.site.mp_x:
             return t_f_pred
         k = c.n_planned if c.phase is Phase.FACILITATING else c.n_released
-        t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.MP_X)
+        t_l = dec.time_to_point(t, x_l, l_state.speed_mps, self.site.mp_x)
         need = dec.gap_needed_at(t_l, k, c.plan, self.cfg.appointment_margin_s)
         if t_f_pred >= need - dec.ADAPT_DEADBAND_S:
             return t_f_pred
@@ -120,20 +130,22 @@ class CycleRunner:
             c.f_adaptations += 1
             return need
         rate = self.cfg.speed_change_rate_mps2
-        v_new = dec.speed_to_arrive(t, x_f, st.speed_mps, site.MP_X, need, c.plan.v_c_mps, rate)
+        v_new = dec.speed_to_arrive(
+            t, x_f, st.speed_mps, self.site.mp_x, need, c.plan.v_c_mps, rate
+        )
         c.f_adaptations += v_new < c.f_ref.v(t) - dec.MIN_SPEED_MPS  # slower, not only again
         c.f_ref = speed_change(t, x_f, st.speed_mps, v_new, rate)
-        return c.f_ref.time_at(site.MP_X)
+        return c.f_ref.time_at(self.site.mp_x)
 
     # -- FACILITATING: wait for the release time, then size and launch the platoon ---------
     def _facilitating(self, c: Cycle, t: float, t_f_pred: float, states: States):
         head = self.sim.state(c.queue[0])
         if head is None:
             return Ending(Outcome.ABORTED, Abort.HEAD_LEFT.value)
-        x_head = site.mainline_x(head.edge, head.pos_m)
+        x_head = self.site.mainline_x(head.edge, head.pos_m)
         policy = self.strategy.release
         if not policy.is_due(
-            t, t_f_pred, c.n_planned, x_head, c.plan, site.MP_X, self.a_launch, self.dt
+            t, t_f_pred, c.n_planned, x_head, c.plan, self.site.mp_x, self.a_launch, self.dt
         ):
             return Phase.FACILITATING
         gap = t_f_pred - self._leader_eta(c, t, states)  # from L's actual state
@@ -144,7 +156,7 @@ class CycleRunner:
         if k_rel < c.n_planned:
             c.reason = f"released {k_rel} of {c.n_planned}: gap {gap:.2f} s"
         states_now = [self.sim.state(veh) for veh in c.queue[:k_rel]]
-        k_rel = dec.ready_to_launch(states_now, site.RAMP_EDGE)
+        k_rel = dec.ready_to_launch(states_now, RAMP_EDGE)
         if k_rel < 1:
             return Ending(Outcome.ABORTED, Abort.PLATOON_LEFT.value)
         c.t_release, c.t_f_pred_at_release, c.n_released = t, t_f_pred, k_rel
@@ -168,15 +180,15 @@ class CycleRunner:
         while c.pending:
             k, veh, due = c.pending[0]
             st = self.sim.state(veh)
-            if st is None or st.edge != site.RAMP_EDGE:
+            if st is None or st.edge != RAMP_EDGE:
                 break
-            x = site.mainline_x(st.edge, st.pos_m)
+            x = self.site.mainline_x(st.edge, st.pos_m)
             if st.speed_mps < dec.QUEUE_SPEED_MPS:
                 c.pending.pop(0)
                 self._launch(c, t, k, veh, st, due)
                 c.members[-1].launched_late = True
                 continue
-            run_up = dec.run_up_s(x, site.MP_X, c.plan.v_c_mps, self.a_launch)
+            run_up = dec.run_up_s(x, self.site.mp_x, c.plan.v_c_mps, self.a_launch)
             if t - shift_s <= due - run_up + dec.LATE_LAUNCH_S:
                 return  # still coming, still in time
             break
@@ -190,17 +202,17 @@ class CycleRunner:
         if c.leader and math.isnan(t_l):
             l_state = states.get(c.leader)
             if l_state is not None:
-                x_l = site.mainline_x(l_state.edge, l_state.pos_m)
-                t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.MP_X)
+                x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
+                t_l = dec.time_to_point(t, x_l, l_state.speed_mps, self.site.mp_x)
         return -math.inf if math.isnan(t_l) else t_l
 
     def _launch(self, c: Cycle, t: float, k: int, veh: str, st: VehicleState, due: float) -> None:
         # a member still moving up in the queue is held from now and launches where it stops
-        x = site.mainline_x(st.edge, st.pos_m)
+        x = self.site.mainline_x(st.edge, st.pos_m)
         x0 = dec.launch_position(x, st.speed_mps, self.cfg.stop_decel_mps2)
         t_reg = self.ramp.registered.pop(veh, math.nan)
         self.ramp.released.add(veh)
-        ref = launch_to_arrive(x0, site.MP_X, due, c.plan.v_c_mps, self.a_launch)
+        ref = launch_to_arrive(x0, self.site.mp_x, due, c.plan.v_c_mps, self.a_launch)
         m = Member(
             veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg, t_launched=t
         )
@@ -218,11 +230,11 @@ class CycleRunner:
             if st is None:
                 m.failed = True
                 continue
-            section = site.SECTION_BY_EDGE.get(st.edge)
-            x = site.mainline_x(st.edge, st.pos_m)
+            section = self.site.section_by_edge.get(st.edge)
+            x = self.site.mainline_x(st.edge, st.pos_m)
             on_main = section is not None
             status = dec.member_status(
-                on_main, on_main and st.lane >= section.outer_lane, x, site.MERGE_END_X
+                on_main, on_main and st.lane >= section.outer_lane, x, self.site.merge_end_x
             )
             if status is dec.MemberStatus.MERGED:
                 self._record_merge(c, m, t, x)
@@ -269,7 +281,7 @@ class CycleRunner:
         """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
         rows = [
             (other, s.x0 + st.pos_m, st.speed_mps)
-            for s in site.sections_overlapping(x - range_m, x)
+            for s in self.site.sections_overlapping(x - range_m, x)
             for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
         ]
         best = dec.nearest_behind(rows, x, exclude=veh)
