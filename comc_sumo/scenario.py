@@ -253,9 +253,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     on_ramp = _site(data, where)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
-        alinea.check_fits(on_ramp)
     except ComcError as exc:
-        raise ScenarioError(str(exc) if str(exc).startswith(where) else f"{where}: {exc}") from None
+        raise ScenarioError(str(exc)) from None
 
     scenario = Scenario(
         name=name.strip(),
@@ -278,6 +277,10 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     )
     if "site" in data:
         _check_site_holds(scenario)
+    try:
+        alinea.check_fits(on_ramp)
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
     return scenario
 
 

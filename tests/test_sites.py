@@ -1,0 +1,116 @@
+"""Sites other than the study's: a scenario's [site] table, its checks, its network, a run."""
+
+import json
+
+import pytest
+import sumolib
+
+from comc_sumo import site
+from comc_sumo.errors import ScenarioError
+from comc_sumo.experiment import scenario_digest
+from comc_sumo.run import main
+from comc_sumo.scenario import load_scenario
+from comc_sumo.site import STUDY, Site, site_from_table
+
+SHORT = {"name": "short", "upstream_m": 1500, "merge_area_m": 300, "downstream_m": 600}
+
+
+def scenario_file(tmp_path, site_rows: str, q_m: int = 2200, q_r: int = 500):
+    path = tmp_path / "own.toml"
+    path.write_text(
+        f"duration_s = 600\n[demand]\nq_m_vph_per_lane = {q_m}\nq_r_vph = {q_r}\n"
+        f"[site]\n{site_rows}\n"
+    )
+    return path
+
+
+def test_the_study_site_is_the_default_and_keeps_its_digest(tmp_path):
+    s = load_scenario("2C")
+    assert s.site is STUDY and STUDY.is_study
+    assert STUDY.mp_x == 2000.0 and STUDY.end_x == 2740.0 and STUDY.wp_pos_m == 440.0
+    # a [site] table with the study's geometry is the study's site: same network, same digest
+    own = load_scenario(scenario_file(tmp_path, 'name = "mine"\nupstream_m = 2000'))
+    assert own.site.is_study and own.site.shipped_net() == STUDY.shipped_net()
+
+
+def test_another_geometry_flows_into_sections_routes_and_points():
+    s = site_from_table(SHORT, "test")
+    assert (s.mp_x, s.merge_end_x, s.end_x) == (1500.0, 1800.0, 2400.0)
+    assert s.em_x == pytest.approx(1500.0 + STUDY.d_prime_m)
+    assert not s.is_study and s.shipped_net() is None
+    assert all(x.length_m <= site.SECTION_M + 1e-9 for x in s.sections)
+    assert {s.mp_x, s.merge_end_x, s.em_x} <= {x.x0 for x in s.sections}
+    assert s.ramp_route[0] == site.RAMP_EDGE and s.section_by_edge[s.ramp_route[1]].x0 == 1500.0
+    assert s.mainline_x(site.RAMP_EDGE, s.wp_pos_m) == pytest.approx(s.wp_x)
+
+
+@pytest.mark.parametrize(
+    ("table", "says"),
+    [
+        ({"lanes_m": 3}, "has no key 'lanes_m'"),
+        ({"upstream_m": -5}, "site.upstream_m = -5 must be metres"),
+        ({"upstream_m": 400}, "needs 600 m upstream of MP"),
+        ({"merge_area_m": 20}, "shorter than 50 m"),
+        ({"downstream_m": 200}, "give at least 317.2 m"),
+        ({"wp_to_mp_m": 800}, "puts the WP before the ramp's start"),
+        ({"name": ""}, "must be a non-empty string"),
+    ],
+)
+def test_a_site_that_cannot_be_built_is_refused_in_one_line(table, says):
+    with pytest.raises(ScenarioError, match="^test: ") as err:
+        site_from_table(table, "test")
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("rows", "says"),
+    [
+        # 2C: n_max = 20 vehicles of 5.87 m queue behind the WP, 31 m to stop from 60 km/h
+        ("ramp_m = 300", "ramp 300 m: the WP needs 260 m plus 117 m of queue and 31 m to stop"),
+        ("upstream_m = 1000", "shorter than the plan's d = 1139 m"),
+        ("wp_to_mp_m = 100\nramp_m = 700", "WP 100 m before MP is too short to reach v_C"),
+    ],
+)
+def test_a_site_that_cannot_hold_the_plan_is_refused(tmp_path, rows, says):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario_file(tmp_path, rows))
+    assert says in str(err.value) and str(tmp_path) in str(err.value)
+
+
+def test_a_site_of_its_own_gets_a_digest_of_its_own(tmp_path):
+    own = load_scenario(scenario_file(tmp_path, "upstream_m = 1500"))
+    assert scenario_digest(own) != scenario_digest(load_scenario("2C"))
+
+
+def test_the_built_network_has_the_site_s_geometry(tmp_path):
+    s = site_from_table({**SHORT, "ramp_m": 500}, "test")
+    net = sumolib.net.readNet(str(site.build_network(s, tmp_path)))
+    main_m = sum(net.getEdge(e).getLength() for e in s.mainline_route)
+    assert main_m == pytest.approx(s.end_x, abs=0.05)
+    assert net.getEdge(site.RAMP_EDGE).getLength() == pytest.approx(500.0, abs=0.05)
+    first_merge = net.getEdge(s.section_at(s.mp_x).edge_id)
+    assert first_merge.getLaneNumber() == 3
+    assert [e.getID() for e in net.getEdge(site.RAMP_EDGE).getOutgoing()] == [first_merge.getID()]
+
+
+def test_base_and_comc_run_on_another_site(tmp_path, capsys):
+    path = scenario_file(tmp_path, "\n".join(f"{k} = {v!r}" for k, v in SHORT.items()))
+    path.write_text(path.read_text().replace("'", '"'))
+    out = tmp_path / "out"
+    argv = ["--scenario", str(path), "--seeds", "1", "--duration", "300", "--out", str(out)]
+    assert main(argv) == 0
+    for case in ("base", "comc"):
+        folder = out / "own" / case / "seed-1"
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["valid"] and summary["collisions"] == 0 and summary["teleports"] == 0
+        assert summary["site"]["upstream_m"] == 1500.0
+        net = sumolib.net.readNet(str(folder / "site.net.xml"))
+        assert net.getEdge("main_1500").getLaneNumber() == 3  # MP at 1500 m
+    comc = json.loads((out / "own" / "comc" / "seed-1" / "summary.json").read_text())
+    assert comc["cycles_completed"] >= 1
+    capsys.readouterr()
+
+
+def test_site_value_round_trips_through_a_summary():
+    s = Site(**site_from_table(SHORT, "test").describe())
+    assert s == site_from_table(SHORT, "test")
