@@ -57,7 +57,7 @@ def test_another_geometry_flows_into_sections_routes_and_points():
     ],
 )
 def test_a_site_that_cannot_be_built_is_refused_in_one_line(table, says):
-    with pytest.raises(ScenarioError, match="^test: ") as err:
+    with pytest.raises(ScenarioError, match=r"^test: ") as err:
         site_from_table(table, "test")
     assert says in str(err.value) and "\n" not in str(err.value)
 
