@@ -65,7 +65,11 @@ DemandProfile = tuple[tuple[float, float, float], ...]  # (from_s, q_m veh/h/lan
 
 
 def make_arrivals(
-    profile: DemandProfile, duration_s: float, seed: int, cav_penetration: float = 1.0
+    profile: DemandProfile,
+    duration_s: float,
+    seed: int,
+    cav_penetration: float = 1.0,
+    lanes: int = 2,
 ) -> list[Arrival]:
     """All arrivals of a run, sorted by departure time.
 
@@ -73,11 +77,13 @@ def make_arrivals(
     next row's (the first starts at 0). Within a piece the streams are Poisson at its rates,
     drawn piece after piece from the same three generators, so a constant demand is one piece.
     ``cav_penetration`` in [0, 1]: the share of CAVs, drawn per vehicle (module docstring).
+    ``lanes``: q_m arrives on each of the mainline's L lanes; lanes beyond the study's two
+    draw from generators of their own, so the study's arrivals stay as they were.
     """
     if not (0.0 <= cav_penetration <= 1.0):
         raise ParameterError(f"cav_penetration = {cav_penetration!r} must be in [0, 1]")
-    children = np.random.SeedSequence(seed).spawn(4)  # the first three as before mixed traffic
-    lane0, lane1, ramp, driver = (np.random.default_rng(s) for s in children)
+    children = np.random.SeedSequence(seed).spawn(2 + lanes)  # the first three as before
+    lane0, lane1, ramp, driver, *more = (np.random.default_rng(s) for s in children)
     ends = [row[0] for row in profile[1:]] + [duration_s]
     pieces = [
         (start, min(end, duration_s), q_m, q_r)
@@ -85,7 +91,7 @@ def make_arrivals(
         if start < duration_s
     ]
     arrivals = []
-    for lane, rng in ((0, lane0), (1, lane1)):
+    for lane, rng in enumerate((lane0, lane1, *more)):
         times = [a + t for a, b, q_m, _ in pieces for t in poisson_arrivals(q_m, b - a, rng)]
         arrivals += [
             Arrival(f"m{lane}.{k}", MAINLINE, lane, round(float(t), 3)) for k, t in enumerate(times)

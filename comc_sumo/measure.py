@@ -29,6 +29,7 @@ import pandas as pd
 
 from comc_sumo.demand import MAINLINE, RAMP, Arrival
 from comc_sumo.params import KMH_PER_MPS, S_PER_H
+from comc_sumo.plan import spare_inner_vph
 from comc_sumo.site import RAMP_EDGE, SECTION_M, Site
 
 
@@ -48,7 +49,6 @@ CROSSINGS_FILE = "crossings.xml"
 HALTS_FILE = "halts.xml"
 # the controller's own detectors (adaptive plan): upstream on both lanes at x = 500 m, and on
 # the ramp 20 m after its start, ahead of any queue; counts per 60 s interval
-CONTROL_LOOPS = ("ctl_up_0", "ctl_up_1", "ctl_ramp")
 COUNT_PERIOD_S = 60.0
 CONTROL_FILE = "control_loops.xml"
 LANE_CHANGE_FILE = "lane_changes.xml"
@@ -341,6 +341,7 @@ def realised_rho(
     q_m_vph_per_lane: float,
     capacity_inner_vph: float,
     mp_x: float,
+    lanes: int = 2,
 ) -> float:
     """Outer -> inner changes on each cycle's control segment upstream of MP (SC..MP) while it
     ran, per hour of cycle time, over the spare inner-lane capacity C - q_m (cf. eq. 16).
@@ -348,7 +349,7 @@ def realised_rho(
     Counted in 10 s bins that lie inside [request, end] of a cycle, on the sections that start
     at or after the cycle's SC rounded down to its section.
     """
-    spare = capacity_inner_vph - q_m_vph_per_lane
+    spare = spare_inner_vph(q_m_vph_per_lane, capacity_inner_vph, lanes)
     if changes.empty or cycles.empty or spare <= 0:
         return math.nan
     total, hours = 0.0, 0.0

@@ -111,14 +111,21 @@ def _v_c_grid_mps(params: ModelParams) -> np.ndarray:
     return np.arange(k0, k1, dtype=float) * step / KMH_PER_MPS
 
 
-def q_o_vph(q_m_vph_per_lane: float, params: ModelParams = DEFAULT_PARAMS) -> float:
-    """Original outer-lane flow q_O = q_m - rho (C - q_m) in veh/h (16)."""
-    return q_m_vph_per_lane - params.rho * (params.capacity_inner_vph - q_m_vph_per_lane)
+def spare_inner_vph(q_m_vph_per_lane: float, capacity_inner_vph: float, lanes: int = 2) -> float:
+    """The spare capacity of the L - 1 inner lanes, (L - 1)(C - q_m) in veh/h."""
+    return (lanes - 1) * (capacity_inner_vph - q_m_vph_per_lane)
 
 
-def _grid(q_m_vph_per_lane: float, params: ModelParams) -> _Grid:
+def q_o_vph(q_m_vph_per_lane: float, params: ModelParams = DEFAULT_PARAMS, lanes: int = 2) -> float:
+    """Original outer-lane flow q_O = q_m - rho (L - 1)(C - q_m) in veh/h: (16) for a
+    mainline of L lanes (``docs/sites.md``); L = 2 is the study's (16)."""
+    spare = spare_inner_vph(q_m_vph_per_lane, params.capacity_inner_vph, lanes)
+    return q_m_vph_per_lane - params.rho * spare
+
+
+def _grid(q_m_vph_per_lane: float, params: ModelParams, lanes: int = 2) -> _Grid:
     v_o = params.v_o_mps
-    q_o = q_o_vph(q_m_vph_per_lane, params) / S_PER_H  # (16)
+    q_o = q_o_vph(q_m_vph_per_lane, params, lanes) / S_PER_H  # (16)
     h_o = 1.0 / q_o if q_o > 0 else math.inf
     k_o = q_o / v_o
     h_g = params.h_g_effective_s
@@ -163,16 +170,20 @@ def solve_plan(
     w_m: float | None = None,
     w_r: float | None = None,
     params: ModelParams = DEFAULT_PARAMS,
+    lanes: int = 2,
 ) -> PlanResult:
     """The optimal CoMC plan for an upstream volume q_m (veh/h/lane) and ramp volume q_r (veh/h).
 
-    ``rho``, ``w_m`` and ``w_r`` override the values in ``params``. Returns a :class:`Plan`, or
+    ``rho``, ``w_m`` and ``w_r`` override the values in ``params``; ``lanes`` is the
+    mainline's L (the site's), which enters through q_O (16). Returns a :class:`Plan`, or
     a :class:`NoPlan` with the reason when no (n, v_C) pair is feasible: that is a normal
     answer, not an error. Raises :class:`ParameterError` for invalid input.
     """
     _validate_demand(q_m_vph_per_lane, q_r_vph)
     p = _with_overrides(params, rho=rho, w_m=w_m, w_r=w_r)
-    g = _grid(q_m_vph_per_lane, p)
+    if lanes not in (2, 3, 4) or isinstance(lanes, bool):
+        raise ParameterError(f"lanes = {lanes!r}: the plan is for a mainline of 2 to 4 lanes")
+    g = _grid(q_m_vph_per_lane, p, lanes)
     lam = q_r_vph / S_PER_H
 
     def no_plan(reason: str) -> NoPlan:

@@ -174,7 +174,13 @@ class Scenario:
 
     def plan(self, **overrides: float | None) -> PlanResult:
         """The CoMC plan of this demand with the scenario's parameters (and overrides)."""
-        return solve_plan(self.q_m_vph_per_lane, self.q_r_vph, params=self.params, **overrides)
+        return solve_plan(
+            self.q_m_vph_per_lane,
+            self.q_r_vph,
+            params=self.params,
+            lanes=self.site.lanes,
+            **overrides,
+        )
 
 
 def known_scenarios() -> list[str]:

@@ -55,7 +55,9 @@ def prepare_run_files(spec: RunSpec, folder: Path) -> tuple[Path, list[Arrival]]
     folder.mkdir(parents=True, exist_ok=True)
     metered, where = spec.case.is_metered, spec.site
     s = spec.scenario
-    arrivals = make_arrivals(s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration)
+    arrivals = make_arrivals(
+        s.demand_profile, spec.duration_s, spec.seed, s.cav_penetration, where.lanes
+    )
     routes = write_routes(
         arrivals, s.vehicle, folder / layout.ROUTES_FILE, where, human=s.human, metered=metered
     )
@@ -300,6 +302,7 @@ def _controller_outputs(
         spec.scenario.q_m_vph_per_lane,
         spec.scenario.params.capacity_inner_vph,
         spec.site.mp_x,
+        spec.site.lanes,
     )
     return {
         **controller.summary(),

@@ -57,24 +57,24 @@ class Section:
     edge_id: str
     x0: float
     x1: float
-    lanes: int  # 2, or 3 in the merging area
+    lanes: int  # every lane of the edge: the mainline's L, one more in the merging area
+    is_merge_area: bool = False  # lane 0 is the acceleration lane
 
     @property
     def length_m(self) -> float:
         return self.x1 - self.x0
 
     @property
-    def inner_lane(self) -> int:
-        return self.lanes - 1
-
-    @property
     def outer_lane(self) -> int:
         """Index of the outer mainline lane (the acceleration lane is 0 in the merging area)."""
-        return self.lanes - 2
+        return 1 if self.is_merge_area else 0
 
     @property
-    def is_merge_area(self) -> bool:
-        return self.lanes == 3
+    def inner_lane(self) -> int:
+        """The inner lane next to the outer one: every change into the outer lane comes from
+        it, so the one-sided ban is a ban on its right changes (all L - 1 inner lanes kept
+        out of the outer lane)."""
+        return self.outer_lane + 1
 
     def lane_id(self, index: int) -> str:
         return f"{self.edge_id}_{index}"
@@ -94,6 +94,7 @@ class Site:
     merge_area_m: float = 240.0  # the acceleration lane beside the mainline
     downstream_m: float = 500.0
     ramp_m: float = 700.0
+    lanes: int = 2  # mainline lanes L, upstream and downstream of the merging area
     # The Waiting Position (CoMC): ramp vehicles stop here, 260 m before MP (ramp position
     # 440 m). From rest, 260 m bring a platoon vehicle to any v_C < v_O = 120 km/h at MP at
     # 0.8 a_max (2.2 m/s^2 needs 252 m for 119.9 km/h; the six plans need at most 175 m for
@@ -165,12 +166,14 @@ class Site:
     @cached_property
     def sections(self) -> tuple[Section, ...]:
         """The mainline edges from x = 0 to the network end, in driving order."""
+        merge = (self.mp_x, self.merge_end_x)
         return tuple(
             Section(
                 edge_id=f"main_{math.floor(x0):04d}",
                 x0=x0,
                 x1=x1,
-                lanes=3 if self.mp_x <= x0 < self.merge_end_x else 2,
+                lanes=self.lanes + (merge[0] <= x0 < merge[1]),
+                is_merge_area=merge[0] <= x0 < merge[1],
             )
             for x0, x1 in itertools.pairwise(self.cut_points())
         )
@@ -181,6 +184,11 @@ class Site:
         xs = {x * SECTION_M for x in range(int(end // SECTION_M) + 1)}
         xs |= {0.0, self.mp_x, self.merge_end_x, self.em_x, end}
         return sorted(x for x in xs if 0.0 <= x <= end)
+
+    @cached_property
+    def control_loops(self) -> tuple[str, ...]:
+        """The controller's count loops: every mainline lane at ``control_x``, then the ramp."""
+        return (*(f"ctl_up_{lane}" for lane in range(self.lanes)), "ctl_ramp")
 
     @cached_property
     def section_by_edge(self) -> dict[str, Section]:
@@ -241,11 +249,12 @@ class Site:
 
     def describe(self) -> dict[str, float | str]:
         """The site's defining figures, for a run's summary and the report."""
-        return {k: getattr(self, k) for k in _DESCRIBED}
+        return {k: getattr(self, k) for k in SITE_KEYS}
 
 
 # A scenario's [site] table: the geometry of a straight on-ramp like the study's
-SITE_KEYS = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m")
+SITE_KEYS = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m", "lanes")
+LANES = (2, 3, 4)
 MIN_MERGE_AREA_M = 50.0
 MAX_LENGTH_M = 20000.0
 
@@ -258,12 +267,17 @@ def site_from_table(table: Mapping[str, Any], where: str) -> Site:
         raise SiteError(f"{where}: [site] has no key {unknown[0]!r}; known: {', '.join(SITE_KEYS)}")
     values = dict(table)
     name = values.pop("name", "custom")
+    lanes = values.pop("lanes", 2)
+    if lanes not in LANES or isinstance(lanes, bool):
+        raise SiteError(
+            f"{where}: site.lanes = {lanes!r}: give a mainline of {LANES[0]} to {LANES[-1]} lanes"
+        )
     if not isinstance(name, str) or not name.strip():
         raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
     for key, v in values.items():
         if not (is_number(v) and 0 < v <= MAX_LENGTH_M):
             raise SiteError(f"{where}: site.{key} = {v!r} must be metres in (0, {MAX_LENGTH_M:g}]")
-    site = Site(name=name.strip(), **{k: float(v) for k, v in values.items()})
+    site = Site(name=name.strip(), lanes=lanes, **{k: float(v) for k, v in values.items()})
     _check_geometry(site, where)
     return site
 
@@ -320,7 +334,6 @@ def check_holds(
         )
 
 
-_DESCRIBED = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m")
 STUDY = Site()
 
 

@@ -1,13 +1,17 @@
 """Sites other than the study's: a scenario's [site] table, its checks, its network, a run."""
 
 import json
+import xml.etree.ElementTree as ET
 
 import pytest
 import sumolib
 
 from comc_sumo import site
-from comc_sumo.errors import ScenarioError
+from comc_sumo.demand import make_arrivals
+from comc_sumo.errors import ParameterError, ScenarioError
 from comc_sumo.experiment import scenario_digest
+from comc_sumo.params import ModelParams
+from comc_sumo.plan import q_o_vph, solve_plan
 from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario
 from comc_sumo.site import STUDY, Site, site_from_table
@@ -114,3 +118,48 @@ def test_base_and_comc_run_on_another_site(tmp_path, capsys):
 def test_site_value_round_trips_through_a_summary():
     s = Site(**site_from_table(SHORT, "test").describe())
     assert s == site_from_table(SHORT, "test")
+
+
+@pytest.mark.parametrize("lanes", [2, 3, 4])
+def test_q_o_for_l_lanes_against_hand_computation(lanes):
+    """q_O = q_m - rho (L - 1)(C - q_m): the outer lane sheds into the spare room of all
+    L - 1 inner lanes; L = 2 is the study's (16)."""
+    q_m, rho, c = 2200.0, 0.5, 3079.0
+    by_hand = {2: 2200 - 0.5 * 879, 3: 2200 - 0.5 * 2 * 879, 4: 2200 - 0.5 * 3 * 879}[lanes]
+    assert q_o_vph(q_m, ModelParams(rho=rho, capacity_inner_vph=c), lanes) == by_hand
+    plan = solve_plan(q_m, 500.0, lanes=lanes)
+    assert plan.q_o_vph == pytest.approx(by_hand)
+    if lanes == 2:
+        assert plan == solve_plan(q_m, 500.0)  # the study's plan, unchanged
+
+
+def test_plan_refuses_a_lane_count_outside_two_to_four():
+    with pytest.raises(ParameterError, match="2 to 4 lanes"):
+        solve_plan(2000.0, 300.0, lanes=5)
+    with pytest.raises(ScenarioError, match=r"site\.lanes = 5: give a mainline of 2 to 4 lanes"):
+        site_from_table({"lanes": 5}, "test")
+
+
+def test_three_lanes_keep_roles_and_ban_only_the_lane_next_to_the_outer_one(tmp_path):
+    s = site_from_table({**SHORT, "ramp_m": 500, "lanes": 3}, "test")
+    up, merge = s.section_at(100.0), s.section_at(s.mp_x)
+    assert (up.lanes, up.outer_lane, up.inner_lane) == (3, 0, 1)
+    assert (merge.lanes, merge.outer_lane, merge.inner_lane, merge.is_merge_area) == (4, 1, 2, True)
+    assert s.control_loops == ("ctl_up_0", "ctl_up_1", "ctl_up_2", "ctl_ramp")
+    net = sumolib.net.readNet(str(site.build_network(s, tmp_path)))
+    assert net.getEdge(s.section_at(s.exit_x).edge_id).getLaneNumber() == 3
+    banned = {x.edge_id for x in s.static_ban_sections()}
+    lanes = {el.get("id"): el.attrib for el in ET.parse(tmp_path / "site.net.xml").iter("lane")}
+    for x in s.sections:
+        for lane in range(x.lanes):
+            right = lanes[x.lane_id(lane)].get("changeRight", "")
+            expect = x.edge_id in banned and lane == x.inner_lane
+            assert (right == "emergency authority") is expect, x.lane_id(lane)
+
+
+def test_more_lanes_add_arrivals_and_keep_the_study_s_two():
+    two = make_arrivals(((0.0, 1800.0, 300.0),), 600.0, seed=4)
+    three = make_arrivals(((0.0, 1800.0, 300.0),), 600.0, seed=4, lanes=3)
+    assert [a for a in three if a.lane < 2 or a.path == "ramp"] == two
+    on_third = [a for a in three if a.path == "mainline" and a.lane == 2]
+    assert 200 < len(on_third) < 400  # 1800 veh/h for 600 s

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 from comc_sumo.controller.decisions import TIME_EPS_S, activation_next, merge_area_delay_cost
 from comc_sumo.controller.simulator import Simulator
-from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
+from comc_sumo.measure import COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H
 from comc_sumo.plan import Plan
 from comc_sumo.site import Section
@@ -58,6 +58,7 @@ class WherePays:
         plan: Plan,
         v_o_mps: float,
         stretch: Sequence[Section],
+        loops: tuple[str, ...],
         *,
         window_s: float,
         band: float,
@@ -68,6 +69,7 @@ class WherePays:
         )
         self.v_o_mps = v_o_mps
         self.stretch = tuple(stretch)  # the sections the merge-area cost is measured on
+        self.loops = loops  # the inflow: every mainline lane upstream, and the ramp
         self.window_s = window_s
         self.band = band
         self.max_clear_s = max_clear_s
@@ -85,7 +87,7 @@ class WherePays:
         if t + TIME_EPS_S < self._next_count:
             return
         self._next_count += COUNT_PERIOD_S
-        self._counts.append(sum(sim.loop_counts(CONTROL_LOOPS)))
+        self._counts.append(sum(sim.loop_counts(self.loops)))
 
     def _inflow_vph(self) -> float:
         return sum(self._counts) / (len(self._counts) * COUNT_PERIOD_S / S_PER_H)
@@ -167,6 +169,7 @@ def make_activation(kind: str, plan: Plan, v_o_mps: float, cfg: ControllerConfig
             plan,
             v_o_mps,
             cfg.site.sections_overlapping(cfg.site.mp_x - STRETCH_LEAD_M, cfg.site.merge_end_x),
+            cfg.site.control_loops,
             window_s=cfg.activation_window_s,
             band=cfg.activation_band,
             max_clear_s=cfg.max_hold_s,

@@ -16,6 +16,7 @@ from enum import Enum
 from comc_sumo.controller.simulator import VehicleState
 from comc_sumo.controller.state import Appointment, PlanInUse
 from comc_sumo.params import S_PER_H
+from comc_sumo.plan import spare_inner_vph
 from comc_sumo.trajectory import arrival_if_changing_now, speed_change_distance_m
 
 # Thresholds, each named once.
@@ -411,18 +412,19 @@ def rho_estimate(
     capacity_inner_vph: float,
     planned_rho: float,
     *,
+    lanes: int = 2,
     min_cycle_time_s: float,
     min_rho: float,
 ) -> float:
     """Realised rho over recent cycles given as (outer -> inner changes, cycle seconds).
 
-    Changes per hour of cycle time over the spare inner capacity C - q_m (the definition
+    Changes per hour of cycle time over the spare inner capacity (L - 1)(C - q_m) (the definition
     ``measure.realised_rho`` applies afterwards); the planned rho until the cycles add up to
     ``min_cycle_time_s`` or when the inner lane has no spare room; floored at ``min_rho``.
     """
     recent = list(recent)
     seconds = sum(d for _, d in recent)
-    spare = capacity_inner_vph - q_m_vph_per_lane
+    spare = spare_inner_vph(q_m_vph_per_lane, capacity_inner_vph, lanes)
     if seconds < min_cycle_time_s or spare <= 0:
         return planned_rho
     rho = sum(n for n, _ in recent) / (seconds / S_PER_H) / spare

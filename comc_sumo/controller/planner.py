@@ -15,7 +15,7 @@ from comc_sumo.controller.decisions import TIME_EPS_S, rho_estimate
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Cycle, PlanInUse
 from comc_sumo.errors import ParameterError
-from comc_sumo.measure import CONTROL_LOOPS, COUNT_PERIOD_S
+from comc_sumo.measure import COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H, ModelParams
 from comc_sumo.plan import Plan, solve_plan
 from comc_sumo.site import Site
@@ -89,8 +89,8 @@ class AdaptivePlanner:
         if t + TIME_EPS_S < self._next_count:
             return
         self._next_count += COUNT_PERIOD_S
-        up0, up1, ramp = sim.loop_counts(CONTROL_LOOPS)
-        self._counts.append((up0 + up1, ramp))
+        *upstream, ramp = sim.loop_counts(self.site.control_loops)
+        self._counts.append((sum(upstream), ramp))
 
     def observe_cycle(self, cycle: Cycle, sim: Simulator) -> None:
         """Who changed from the outer to the inner lane on SC..MP since the cycle began."""
@@ -106,7 +106,7 @@ class AdaptivePlanner:
         if not self._counts:
             return current
         hours = len(self._counts) * COUNT_PERIOD_S / S_PER_H
-        q_m = sum(c[0] for c in self._counts) / 2 / hours  # per lane
+        q_m = sum(c[0] for c in self._counts) / self.site.lanes / hours  # per lane
         q_r = sum(c[1] for c in self._counts) / hours
         recent = [
             (len(c.changed_in), c.t_end - c.t_request)
@@ -118,11 +118,14 @@ class AdaptivePlanner:
             q_m,
             self.params.capacity_inner_vph,
             self.params.rho,
+            lanes=self.site.lanes,
             min_cycle_time_s=self.min_rho_cycle_time_s,
             min_rho=self.min_rho,
         )
         row = {"time_s": t, "q_m_est_vph_per_lane": q_m, "q_r_est_vph": q_r, "rho_est": rho}
-        result = solve_plan(q_m, q_r, rho=rho, params=self.params) if q_m > 0 and q_r > 0 else None
+        result = None
+        if q_m > 0 and q_r > 0:
+            result = solve_plan(q_m, q_r, rho=rho, params=self.params, lanes=self.site.lanes)
         if isinstance(result, Plan) and self.usable(result):
             if (result.v_c_kmh, result.d_m, result.n) == (current.v_c_kmh, current.d_m, current.n):
                 return current
