@@ -306,3 +306,40 @@ def plot_meter(log: pd.DataFrame, title: str, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     return path
+
+
+def plot_site(
+    lanes: list[tuple[str, list[tuple[float, float]]]],
+    marks: dict[str, float],
+    section_x: list[float],
+    title: str,
+    path: Path,
+) -> Path:
+    """The network of a site, lane by lane, with its points (WP, MP, EM, SC, detectors)
+    marked on the mainline coordinate and its section boundaries as ticks. The y scale is
+    stretched: a freeway is long and flat."""
+    fig, ax = _figure(figsize=(11.0, 3.6), dpi=110)
+    ax.plot(section_x, [0.0] * len(section_x), "|", color="tab:blue", ms=6, label="sections")
+    for lane_id, shape in lanes:
+        xs, ys = zip(*shape, strict=True)
+        ramp = lane_id.startswith("ramp")
+        ax.plot(xs, ys, color="tab:orange" if ramp else "0.35", lw=1.2)
+    for k, (name, x) in enumerate(sorted(marks.items(), key=lambda kv: kv[1])):
+        ax.axvline(x, color="tab:green" if name in ("MP", "EM") else "0.6", lw=0.8, ls="--")
+        ax.annotate(
+            f"{name}\n{x:.0f} m",
+            (x, 1.0 - 0.16 * (k % 3)),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, -3),
+            textcoords="offset points",
+            va="top",
+            fontsize=7,
+        )
+    ax.set_xlabel("x [m] along the mainline")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="lower left", fontsize=7)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path

@@ -490,12 +490,112 @@ def build_network(
     return net
 
 
-def main() -> int:
-    """``python -m comc_sumo.site``: rebuild ``networks/`` with the pinned netconvert."""
-    net, metered = build_network(STUDY), build_network(STUDY, metered=True)
-    print(f"wrote {net} ({len(STUDY.sections)} mainline sections + ramp) and {metered} (the ramp "
-          f"meter's variant) with {netconvert_binary()}")  # fmt: skip
+def site_lines(site: Site, d_m: float | None = None) -> list[str]:
+    """What ``python -m comc_sumo.site --scenario X`` prints: the site as the project uses it.
+    ``d_m``: the plan's cooperative distance, for SC and the control segment."""
+    merge = [x for x in site.sections if x.is_merge_area]
+    lines = [
+        f"site {site.name!r}: mainline {site.lanes} lanes, {site.mainline_kmh:g} km/h; ramp "
+        f"1 lane, {site.ramp_kmh:g} km/h",
+        f"  upstream {site.upstream_m:g} m | merging area (acceleration lane) "
+        f"{site.merge_area_m:g} m | downstream {site.downstream_m:g} m | ramp {site.ramp_m:g} m",
+        f"  MP x = {site.mp_x:g} m, end of the acceleration lane x = {site.merge_end_x:g} m, "
+        f"EM x = {site.em_x:g} m (MP + d'), network end x = {site.end_x:g} m",
+        f"  WP {site.wp_to_mp_m:g} m before MP (ramp position {site.wp_pos_m:g} m, x = "
+        f"{site.wp_x:g} m): {site.wp_pos_m:g} m of ramp behind it",
+        f"  {len(site.sections)} mainline sections of at most {SECTION_M:g} m "
+        f"({len(merge)} in the merging area, {merge[0].lanes} lanes there)",
+        f"  static one-sided ban x = {site.static_ban_start_x:g} .. {site.em_x:g} m",
+    ]
+    if d_m is not None:
+        sc = site.mp_x - d_m
+        lines.append(f"  plan: SC x = {sc:.0f} m (d = {d_m:.0f} m): the ban spans SC .. EM")
+    lines += [
+        f"  detectors: entry x = {site.main_entry_x:g} m and ramp {site.ramp_entry_pos_m:g} m, "
+        f"exit x = {site.exit_x:g} m, control counts x = {site.control_x:g} m and ramp "
+        f"{site.control_ramp_pos_m:g} m, speed cells from x = {site.cell_from_x:g} m",
+    ]
+    return lines
+
+
+def site_marks(site: Site, d_m: float | None = None) -> dict[str, float]:
+    """Named points on the mainline coordinate for the site's drawing."""
+    marks = {
+        "WP": site.wp_x,
+        "MP": site.mp_x,
+        "end of acc. lane": site.merge_end_x,
+        "EM": site.em_x,
+        "entry": site.main_entry_x,
+        "exit": site.exit_x,
+    }
+    if d_m is not None:
+        marks["SC"] = site.mp_x - d_m
+    return marks
+
+
+def lane_shapes(net_file: Path) -> list[tuple[str, list[tuple[float, float]]]]:
+    """Every lane of a SUMO network with its shape (x, y), for drawing."""
+    import sumolib  # only the drawing needs it
+
+    net = sumolib.net.readNet(str(net_file))
+    return [
+        (lane.getID(), list(lane.getShape())) for edge in net.getEdges() for lane in edge.getLanes()
+    ]
+
+
+def build_parser():
+    from comc_sumo.cli import OneLineParser
+    from comc_sumo.layout import DEFAULT_OUT
+
+    p = OneLineParser(
+        prog="python -m comc_sumo.site",
+        description="Without --scenario: rebuild networks/ (the study's site). With it: print "
+        "the site a scenario runs on and draw its network with the points marked.",
+    )
+    p.add_argument("--scenario", help="a scenario name or .toml file")
+    p.add_argument(
+        "--png", type=Path, help=f"the drawing (default {DEFAULT_OUT}/site_<scenario>.png)"
+    )
+    return p
+
+
+def _show(scenario_name: str, png: Path | None) -> int:
+    import tempfile
+
+    from comc_sumo.layout import DEFAULT_OUT
+    from comc_sumo.plan import Plan
+    from comc_sumo.plots import plot_site
+    from comc_sumo.scenario import load_scenario
+
+    scenario = load_scenario(scenario_name)
+    where, plan = scenario.site, scenario.plan()
+    d_m = plan.d_m if isinstance(plan, Plan) else None
+    print("\n".join(site_lines(where, d_m)))
+    png = png or DEFAULT_OUT / f"site_{scenario.name}.png"
+    with tempfile.TemporaryDirectory() as tmp:
+        net = where.shipped_net() or build_network(where, Path(tmp))
+        shapes = lane_shapes(net)
+    title = f"{scenario.name}: site {where.name!r}"
+    cuts = where.cut_points()
+    print(f"wrote {plot_site(shapes, site_marks(where, d_m), cuts, title, png)}")
     return 0
+
+
+def main(argv=None) -> int:
+    """``python -m comc_sumo.site``: rebuild ``networks/`` with the pinned netconvert; with
+    ``--scenario``, show the site a scenario runs on."""
+    from comc_sumo.cli import run_main
+
+    def _main(args_in) -> int:
+        args = build_parser().parse_args(args_in)
+        if args.scenario:
+            return _show(args.scenario, args.png)
+        net, metered = build_network(STUDY), build_network(STUDY, metered=True)
+        print(f"wrote {net} ({len(STUDY.sections)} mainline sections + ramp) and {metered} "
+              f"(the ramp meter's variant) with {netconvert_binary()}")  # fmt: skip
+        return 0
+
+    return run_main("python -m comc_sumo.site", _main, argv)
 
 
 if __name__ == "__main__":

@@ -11,10 +11,12 @@ from comc_sumo.demand import make_arrivals
 from comc_sumo.errors import ParameterError, ScenarioError
 from comc_sumo.experiment import scenario_digest
 from comc_sumo.params import ModelParams
+from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import q_o_vph, solve_plan
 from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario
 from comc_sumo.site import STUDY, Site, site_from_table
+from comc_sumo.site import main as site_main
 
 SHORT = {"name": "short", "upstream_m": 1500, "merge_area_m": 300, "downstream_m": 600}
 
@@ -163,3 +165,14 @@ def test_more_lanes_add_arrivals_and_keep_the_study_s_two():
     assert [a for a in three if a.lane < 2 or a.path == "ramp"] == two
     on_third = [a for a in three if a.path == "mainline" and a.lane == 2]
     assert 200 < len(on_third) < 400  # 1800 veh/h for 600 s
+
+
+def test_the_site_command_prints_the_site_and_draws_it(tmp_path, capsys):
+    png = tmp_path / "site.png"
+    three = SCENARIO_DIR / "sites" / "three-lane.toml"
+    assert site_main(["--scenario", str(three), "--png", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "mainline 3 lanes" in out and "WP 260 m before MP" in out and "SC x = " in out
+    assert png.is_file() and png.stat().st_size > 10_000
+    assert site_main(["--scenario", "no-such-site"]) == 2
+    assert "unknown scenario" in capsys.readouterr().err
