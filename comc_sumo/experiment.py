@@ -88,6 +88,12 @@ class RunSpec:
             )
         if self.seed < 0:
             raise ParameterError(f"seed {self.seed} must be >= 0")
+        if self.case.is_metered and self.scenario.site.net_file is not None:
+            raise ParameterError(
+                f"{self.scenario.name}: the alinea case needs a metered network, which the "
+                "project builds for its own sites only; run base and comc on a site found in "
+                "your network"
+            )
 
     def folder(self, out_root: Path) -> Path:
         return layout.run_folder(out_root, self.scenario.name, self.case.label, self.seed)
@@ -128,7 +134,7 @@ def scenario_digest(scenario: Scenario) -> str:
     """A digest of what a scenario simulates (demand, parameters, vehicle types)."""
     content = {name: getattr(scenario, name) for name in _SIMULATED_FIELDS}
     if not scenario.site.is_study:  # the study's runs keep the digest they were made with
-        content["site"] = scenario.site
+        content["site"] = scenario.site.identity()
     return digest(content)
 
 

@@ -30,7 +30,7 @@ import pandas as pd
 from comc_sumo.demand import MAINLINE, RAMP, Arrival
 from comc_sumo.params import KMH_PER_MPS, S_PER_H
 from comc_sumo.plan import spare_inner_vph
-from comc_sumo.site import RAMP_EDGE, SECTION_M, Site
+from comc_sumo.site import SECTION_M, Site
 
 
 def ideal_travel_time_s(site: Site) -> dict[str, float]:
@@ -68,7 +68,7 @@ def detectors_xml(site: Site, duration_s: float, extra_rows: Sequence[str] = ())
     entry, exit_ = site.section_at(site.main_entry_x), site.section_at(site.exit_x)
     for lane in range(entry.lanes):
         loops.append((f"{ENTRY}_main_{lane}", entry.lane_id(lane), site.main_entry_x - entry.x0))
-    loops.append((f"{ENTRY}_ramp", f"{RAMP_EDGE}_0", site.ramp_entry_pos_m))
+    loops.append((f"{ENTRY}_ramp", site.ramp_lane, site.ramp_entry_pos_m))
     for lane in range(exit_.lanes):
         loops.append((f"{EXIT}_{lane}", exit_.lane_id(lane), site.exit_x - exit_.x0))
     rows = [
@@ -90,7 +90,7 @@ def detectors_xml(site: Site, duration_s: float, extra_rows: Sequence[str] = ())
     )
     up, x_ctl = site.section_at(site.control_x), site.control_x
     ctl = [(f"ctl_up_{lane}", up.lane_id(lane), x_ctl - up.x0) for lane in range(up.lanes)]
-    ctl.append(("ctl_ramp", f"{RAMP_EDGE}_0", site.control_ramp_pos_m))
+    ctl.append(("ctl_ramp", site.ramp_lane, site.control_ramp_pos_m))
     rows += [
         f'    <inductionLoop id="{i}" lane="{lane}" pos="{pos + 0.5:.2f}" '
         f'period="{COUNT_PERIOD_S:g}" file="{CONTROL_FILE}"/>'

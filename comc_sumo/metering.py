@@ -28,7 +28,7 @@ from typing import Any, Protocol
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import S_PER_H, is_number
 from comc_sumo.paths import NETWORK_DIR
-from comc_sumo.site import METER_TLS, RAMP_EDGE, Site
+from comc_sumo.site import METER_TLS, Site
 
 CRITICAL_FILE = NETWORK_DIR / "critical_occupancy.json"
 HALT_SPEED_MPS = 1.39  # SUMO's halting threshold (5 km/h): a vehicle below it is queued
@@ -216,6 +216,7 @@ class Meter:
     def __init__(self, sim: MeterSimulator, settings: AlineaSettings, where: Site) -> None:
         self.sim, self.s = sim, settings
         self.loops = loop_ids(where.section_at(settings.detector_x(where)).lanes)
+        self.ramp_lane = where.ramp_lane
         self.rate_vph = settings.r_max_vph  # start open: nothing is measured yet
         self.flushing = False
         self.log: list[dict] = []
@@ -229,7 +230,7 @@ class Meter:
     def step(self) -> None:
         t = self.sim.time_s
         self._queue = queue_tail(
-            [(st.pos_m, st.speed_mps) for _, st in self.sim.lane_states(f"{RAMP_EDGE}_0")]
+            [(st.pos_m, st.speed_mps) for _, st in self.sim.lane_states(self.ramp_lane)]
         )
         self.flushing = must_flush(self._queue[1], self.flushing, self.s.flush_pos_m)
         self._flushed |= self.flushing

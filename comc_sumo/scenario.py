@@ -40,7 +40,7 @@ from comc_sumo.metering import AlineaSettings
 from comc_sumo.params import KMH_PER_MPS, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import PlanResult, solve_plan
-from comc_sumo.site import STUDY, Site, check_holds, site_from_table
+from comc_sumo.site import STUDY, Site, check_geometry, check_holds, site_from_table
 from comc_sumo.vehicles import HUMAN_DEFAULT, VehicleType
 
 _TOP_KEYS = {
@@ -256,7 +256,10 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
 
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
-    on_ramp = _site(data, where)
+    on_ramp = _site(data, where, source)
+    if (on_ramp.mainline_kmh, on_ramp.ramp_kmh) != (params.v_o_kmh, params.v_r_kmh):
+        # a network's own speed limits are the plan's v_O and v_r (one source of truth)
+        params = params.replace(v_o_kmh=on_ramp.mainline_kmh, v_r_kmh=on_ramp.ramp_kmh)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
     except ComcError as exc:
@@ -290,11 +293,18 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     return scenario
 
 
-def _site(data: Mapping[str, Any], where: str) -> Site:
+def _site(data: Mapping[str, Any], where: str, source: Path | None) -> Site:
     """[site]: a straight on-ramp of the given geometry; absent: the study's site."""
     if "site" not in data:
         return STUDY
-    return site_from_table(_table(data, "site", where), where)
+    table = _table(data, "site", where)
+    if "net_file" in table:  # a site found in the user's own network
+        from comc_sumo.discover import site_from_network
+
+        found = site_from_network(table, source.parent if source else None, where)
+        check_geometry(found, where)
+        return found
+    return site_from_table(table, where)
 
 
 def _check_site_holds(scenario: Scenario) -> None:

@@ -23,6 +23,7 @@ merging area 0 = acceleration lane, 1 = outer, 2 = inner.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import itertools
 import math
 import subprocess
@@ -37,6 +38,7 @@ from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS, is_number
 from comc_sumo.paths import NETWORK_DIR
 
 SECTION_M = 100.0
+BOUNDARY_EPS_M = 0.01
 RAMP_EDGE = "ramp"
 # The ramp-metered variant (ALINEA case only): the ramp is cut at the WP into ``ramp`` (to
 # the stop line) and ``ramp_meter`` (stop line to MP), joined by a traffic-light node whose
@@ -116,6 +118,12 @@ class Site:
     control_x: float = 500.0
     control_ramp_pos_m: float = 20.0
     cell_from_x: float = 500.0
+    # A site found in a user's network (comc_sumo.discover): its ramp edge, its mainline
+    # edges (split into sections) and the derived network they are in; empty for the
+    # project's own straight sites, which are built from the lengths above.
+    ramp_edge: str = RAMP_EDGE
+    given_sections: tuple[Section, ...] = ()
+    net_file: Path | None = None
 
     # -- points on the mainline coordinate -------------------------------------------------
     @cached_property
@@ -166,6 +174,8 @@ class Site:
     @cached_property
     def sections(self) -> tuple[Section, ...]:
         """The mainline edges from x = 0 to the network end, in driving order."""
+        if self.given_sections:
+            return self.given_sections
         merge = (self.mp_x, self.merge_end_x)
         return tuple(
             Section(
@@ -180,10 +190,16 @@ class Site:
 
     def cut_points(self) -> list[float]:
         """Section boundaries: every multiple of 100 m, and MP, the lane's end, EM, the end."""
+        if self.given_sections:
+            return [s.x0 for s in self.given_sections] + [self.given_sections[-1].x1]
         end = self.end_x
         xs = {x * SECTION_M for x in range(int(end // SECTION_M) + 1)}
         xs |= {0.0, self.mp_x, self.merge_end_x, self.em_x, end}
         return sorted(x for x in xs if 0.0 <= x <= end)
+
+    @property
+    def ramp_lane(self) -> str:
+        return f"{self.ramp_edge}_0"
 
     @cached_property
     def control_loops(self) -> tuple[str, ...]:
@@ -200,11 +216,11 @@ class Site:
 
     @property
     def ramp_route(self) -> tuple[str, ...]:
-        return (RAMP_EDGE, *(s.edge_id for s in self.sections if s.x0 >= self.mp_x))
+        return (self.ramp_edge, *(s.edge_id for s in self.sections if s.x0 >= self.mp_x))
 
     @property
     def metered_ramp_route(self) -> tuple[str, ...]:
-        return (RAMP_EDGE, METER_EDGE, *self.ramp_route[1:])
+        return (self.ramp_edge, METER_EDGE, *self.ramp_route[1:])
 
     def section_at(self, x: float) -> Section:
         """The mainline section that contains x (x = end_x belongs to the last one)."""
@@ -216,8 +232,12 @@ class Site:
         raise ValueError(f"x = {x} m is outside the mainline (0..{self.end_x} m)")
 
     def sections_overlapping(self, x0: float, x1: float) -> tuple[Section, ...]:
-        """Sections that share more than a point with [x0, x1]: the rounded-out segment."""
-        return tuple(s for s in self.sections if s.x1 > x0 and s.x0 < x1)
+        """Sections that share more than a point with [x0, x1]: the rounded-out segment (a
+        boundary within a centimetre of x0 or x1 counts as at it: sections cut by netconvert
+        in a user's network end within millimetres of the point asked for)."""
+        return tuple(
+            s for s in self.sections if s.x1 > x0 + BOUNDARY_EPS_M and s.x0 < x1 - BOUNDARY_EPS_M
+        )
 
     def static_ban_sections(self) -> tuple[Section, ...]:
         """Sections whose inner lane may never change right (towards the outer lane)."""
@@ -229,7 +249,7 @@ class Site:
         s = self.section_by_edge.get(edge_id)
         if s is not None:
             return s.x0 + lane_pos_m
-        if edge_id == RAMP_EDGE:
+        if edge_id == self.ramp_edge:
             return self.mp_x - (self.ramp_m - lane_pos_m)
         if edge_id == METER_EDGE:
             return self.mp_x - (self.wp_to_mp_m - lane_pos_m)
@@ -242,19 +262,31 @@ class Site:
         return dataclasses.replace(self, name=STUDY_NAME) == STUDY
 
     def shipped_net(self, metered: bool = False) -> Path | None:
-        """The network in ``networks/`` (the study's site only); None: build it per run."""
+        """The site's network file when it exists before a run: the study's in ``networks/``,
+        or the derived network of a site found in a user's network; None: built per run."""
+        if self.net_file is not None:
+            return None if metered else self.net_file
         if not self.is_study:
             return None
         return NETWORK_DIR / ("site_metered.net.xml" if metered else "site.net.xml")
 
+    def identity(self) -> dict:
+        """What defines the site for a run's identity: its fields, with a derived network
+        by its content (not by where it is cached)."""
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.net_file is not None:
+            fields["net_file"] = hashlib.sha256(self.net_file.read_bytes()).hexdigest()[:16]
+        return fields
+
     def describe(self) -> dict[str, float | str]:
         """The site's defining figures, for a run's summary and the report."""
-        return {k: getattr(self, k) for k in SITE_KEYS}
+        return {k: getattr(self, k) for k in _DESCRIBED}
 
 
 # A scenario's [site] table: the geometry of a straight on-ramp like the study's
 SITE_KEYS = ("name", "upstream_m", "merge_area_m", "downstream_m", "ramp_m", "wp_to_mp_m", "lanes")
 LANES = (2, 3, 4)
+_DESCRIBED = (*SITE_KEYS, "mainline_kmh", "ramp_kmh", "ramp_edge")
 MIN_MERGE_AREA_M = 50.0
 MAX_LENGTH_M = 20000.0
 
@@ -278,11 +310,13 @@ def site_from_table(table: Mapping[str, Any], where: str) -> Site:
         if not (is_number(v) and 0 < v <= MAX_LENGTH_M):
             raise SiteError(f"{where}: site.{key} = {v!r} must be metres in (0, {MAX_LENGTH_M:g}]")
     site = Site(name=name.strip(), lanes=lanes, **{k: float(v) for k, v in values.items()})
-    _check_geometry(site, where)
+    check_geometry(site, where)
     return site
 
 
-def _check_geometry(site: Site, where: str) -> None:
+def check_geometry(site: Site, where: str) -> None:
+    """What the geometry alone must allow: the measurement upstream, room to merge, EM
+    before the exit loop, the WP on the ramp."""
     need_up = site.cell_from_x + SECTION_M  # the entry and control loops and a first cell
     if site.upstream_m < need_up:
         raise SiteError(

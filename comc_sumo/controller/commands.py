@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
-from comc_sumo.site import BANNED_CHANGE_CLASSES, RAMP_EDGE, Site
+from comc_sumo.site import BANNED_CHANGE_CLASSES, Site
 from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
 NO_LANE_CHANGES = 0  # lane-change mode 0: no changes at all: F keeps its lane for the whole cycle
@@ -25,10 +25,10 @@ class Commands:
         self.lc_assertive = lc_assertive
 
     # -- ramp vehicles before any cycle -----------------------------------------------------
-    def queue_at_wp(self, veh: str, wp_pos_m: float) -> None:
+    def queue_at_wp(self, veh: str, ramp_edge: str, wp_pos_m: float) -> None:
         """A ramp CAV stops at the WP and queues as the collision-free queue type."""
         self.sim.set_type(veh, QUEUE_TYPE_ID)
-        self.sim.stop_at(veh, RAMP_EDGE, wp_pos_m)
+        self.sim.stop_at(veh, ramp_edge, wp_pos_m)
 
     def let_go(self, veh: str) -> None:
         """A registered or approaching ramp CAV leaves control for good, on its own type."""

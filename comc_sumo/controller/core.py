@@ -41,10 +41,9 @@ from comc_sumo.controller.strategy import DEFAULT_STRATEGY, Strategy, strategy_n
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import KMH_PER_MPS, ModelParams
 from comc_sumo.plan import Plan
-from comc_sumo.site import RAMP_EDGE, STUDY, Site
+from comc_sumo.site import STUDY, Site
 from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
 
-RAMP_LANE = f"{RAMP_EDGE}_0"
 Queue = list[tuple[str, VehicleState]]
 
 
@@ -184,18 +183,18 @@ class CoMCController:
         for veh in self.sim.departed():
             if self.sim.vehicle_type(veh) == HUMAN_TYPE_ID:
                 self.ramp.human.add(veh)
-            elif self.sim.depart_edge(veh) == RAMP_EDGE:
+            elif self.sim.depart_edge(veh) == self.site.ramp_edge:
                 if self.counters.flushed:
                     self.counters.flushed += 1  # the controller has stood down: drive on
                 elif not self.activation.on:
                     self.ramp.released.add(veh)  # CoMC is off: it merges by itself
                 else:
-                    self.commands.queue_at_wp(veh, self.cfg.wp_pos_m)
+                    self.commands.queue_at_wp(veh, self.site.ramp_edge, self.cfg.wp_pos_m)
 
     def _queue(self) -> tuple[Queue, bool]:
         """The registered queue head first, and whether a human driver closed it."""
         scan = dec.scan_queue(
-            self.sim.lane_states(RAMP_LANE),
+            self.sim.lane_states(self.site.ramp_lane),
             self.cfg.wp_pos_m,
             self.ramp.registered,
             self.ramp.released,
@@ -262,7 +261,7 @@ class CoMCController:
 
     def _stand_down(self) -> None:
         """Every ramp CAV still held at or towards the WP drives on by itself."""
-        for veh in self.sim.lane_vehicles(RAMP_LANE):
+        for veh in self.sim.lane_vehicles(self.site.ramp_lane):
             if veh not in self.ramp.human and veh not in self.ramp.released:
                 self._let_go(veh)
 

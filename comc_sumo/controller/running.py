@@ -17,7 +17,6 @@ from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import Abort, Cycle, Ending, Member, Outcome, Phase, RampBook
 from comc_sumo.controller.strategy import Strategy
 from comc_sumo.params import ModelParams
-from comc_sumo.site import RAMP_EDGE
 from comc_sumo.trajectory import launch_to_arrive, speed_change, tracking_speed
 
 States = Mapping[str, VehicleState]
@@ -156,7 +155,7 @@ class CycleRunner:
         if k_rel < c.n_planned:
             c.reason = f"released {k_rel} of {c.n_planned}: gap {gap:.2f} s"
         states_now = [self.sim.state(veh) for veh in c.queue[:k_rel]]
-        k_rel = dec.ready_to_launch(states_now, RAMP_EDGE)
+        k_rel = dec.ready_to_launch(states_now, self.site.ramp_edge)
         if k_rel < 1:
             return Ending(Outcome.ABORTED, Abort.PLATOON_LEFT.value)
         c.t_release, c.t_f_pred_at_release, c.n_released = t, t_f_pred, k_rel
@@ -180,7 +179,7 @@ class CycleRunner:
         while c.pending:
             k, veh, due = c.pending[0]
             st = self.sim.state(veh)
-            if st is None or st.edge != RAMP_EDGE:
+            if st is None or st.edge != self.site.ramp_edge:
                 break
             x = self.site.mainline_x(st.edge, st.pos_m)
             if st.speed_mps < dec.QUEUE_SPEED_MPS:

@@ -1,0 +1,438 @@
+"""A site found in a user's own SUMO network: the on-ramp, the mainline, MP and the lengths.
+
+A scenario names it with ``[site] net_file = "my.net.xml"`` (relative to the scenario file).
+The merge is where a one-lane edge (the ramp) and an edge of L lanes (the mainline) both lead
+into an edge of L + 1 lanes, the ramp into its rightmost lane: a parallel acceleration lane.
+From there the mainline is followed upstream and downstream while it keeps L lanes and does
+not branch, the ramp upstream while it keeps one lane; the acceleration lane ends where the
+edge drops back to L lanes. Hints (``ramp_edge``, ``merge_point``, ``mainline_edges``) pick
+one merge where a network has several.
+
+The user's file is never changed. The project derives a network from it (``derive``):
+consecutive edges of the same kind are joined, junctions lose their interior (every edge keeps
+its exact length, so the mainline coordinate is exact), the mainline is split into sections
+of at most 100 m with boundaries at MP, the lane's end, EM and the static ban's start, and the
+static one-sided ban is written onto the lanes that need it. ``docs/sites.md`` has the rules.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from comc_sumo import site as site_mod
+from comc_sumo.params import KMH_PER_MPS
+from comc_sumo.site import BANNED_CHANGE_CLASSES, LANES, SECTION_M, Section, Site, SiteError
+
+NET_KEYS = ("name", "net_file", "ramp_edge", "merge_point", "mainline_edges", "wp_to_mp_m")
+MIN_SPLIT_M = 1.0  # no section shorter than this: a boundary that close to a node is the node
+JOINED, SPLIT, FINAL = "joined", "split", "site"
+
+
+@dataclass(frozen=True)
+class Found:
+    """The parts of an on-ramp in a network, as edge ids in driving order."""
+
+    upstream: tuple[str, ...]  # mainline edges up to MP
+    merge: tuple[str, ...]  # the edges with the acceleration lane
+    downstream: tuple[str, ...]
+    ramp: tuple[str, ...]  # the ramp's edges, its start first
+    lanes: int
+    lengths: Mapping[str, float]
+    lanes_of: Mapping[str, int]
+    mainline_kmh: float
+    ramp_kmh: float
+
+    def length(self, edges: Sequence[str]) -> float:
+        return sum(self.lengths[e] for e in edges)
+
+    @property
+    def mainline(self) -> tuple[str, ...]:
+        return (*self.upstream, *self.merge, *self.downstream)
+
+
+@dataclass(frozen=True)
+class Hints:
+    ramp_edge: str | None = None
+    merge_point: str | None = None  # the edge where the acceleration lane begins
+    mainline_edges: tuple[str, ...] = ()
+
+
+def read_net(net_file: Path):
+    """The network via sumolib, or a one-line error if the file is not a SUMO network."""
+    import sumolib  # only discovery needs it
+
+    if not net_file.is_file():
+        raise SiteError(f"site.net_file {net_file} does not exist")
+    try:
+        root = next(ET.iterparse(net_file, events=("start",)))[1]
+    except (ET.ParseError, StopIteration, UnicodeDecodeError) as exc:
+        raise SiteError(f"{net_file} is not a SUMO network (not XML: {exc})") from None
+    if root.tag != "net":
+        raise SiteError(f"{net_file} is not a SUMO network (its root is <{root.tag}>, not <net>)")
+    try:
+        return sumolib.net.readNet(str(net_file))
+    except Exception as exc:  # sumolib raises whatever its parser meets
+        raise SiteError(f"{net_file} is not a SUMO network sumolib can read ({exc})") from None
+
+
+def _merges(net, hints: Hints) -> list[tuple[Any, Any, Any]]:
+    """Every (mainline, ramp, merge) edge triple where a one-lane edge joins an edge of L
+    lanes into one of L + 1, the ramp onto its rightmost lane; filtered by the hints."""
+    out = []
+    for merge in net.getEdges():
+        incoming = merge.getIncoming()
+        for ramp, conns in incoming.items():
+            if ramp.getLaneNumber() != 1 or not conns:
+                continue
+            if any(c.getToLane().getIndex() != 0 for c in conns):
+                continue
+            for main in incoming:
+                if main is not ramp and main.getLaneNumber() == merge.getLaneNumber() - 1:
+                    out.append((main, ramp, merge))
+    if hints.merge_point:
+        out = [t for t in out if t[2].getID() == hints.merge_point]
+    if hints.mainline_edges:
+        out = [t for t in out if {t[0].getID(), t[2].getID()} & set(hints.mainline_edges)]
+    if hints.ramp_edge:
+        out = [t for t in out if hints.ramp_edge in _ramp_chain(t[1])]
+    return out
+
+
+def _walk(edge, step, keep) -> list:
+    """From ``edge`` (excluded) along ``step`` (incoming or outgoing) while exactly one next
+    edge passes ``keep``; stops at a branch, a change of kind or a loop."""
+    out, seen, e = [], {edge.getID()}, edge
+    while True:
+        nxt = [n for n in step(e) if keep(n)]
+        if len(nxt) != 1 or nxt[0].getID() in seen:
+            return out
+        e = nxt[0]
+        seen.add(e.getID())
+        out.append(e)
+
+
+def _ramp_chain(ramp) -> list[str]:
+    back = _walk(ramp, lambda e: e.getIncoming(), lambda n: n.getLaneNumber() == 1)
+    return [e.getID() for e in reversed(back)] + [ramp.getID()]
+
+
+def find(net, hints: Hints, where: str) -> Found:
+    """The on-ramp of a network (see the module docstring), or a one-line error."""
+    merges = _merges(net, hints)
+    if not merges:
+        hinted = " matching the hints" if hints != Hints() else ""
+        raise SiteError(
+            f"{where}: no on-ramp found{hinted}: no one-lane edge joins the mainline through "
+            "a parallel acceleration lane (an edge of one lane more); check the network or "
+            "give [site] ramp_edge"
+        )
+    if len(merges) > 1:
+        names = ", ".join(f"ramp {r.getID()!r} into {m.getID()!r}" for _, r, m in merges[:3])
+        raise SiteError(
+            f"{where}: {len(merges)} candidate on-ramps ({names}): give [site] ramp_edge or "
+            "merge_point to choose one"
+        )
+    main, ramp, first_merge = merges[0]
+    lanes = main.getLaneNumber()
+    if lanes not in LANES:
+        raise SiteError(
+            f"{where}: the mainline has {lanes} lanes; the project handles "
+            f"{LANES[0]} to {LANES[-1]}"
+        )
+    up = [*reversed(_walk(main, lambda e: e.getIncoming(), _lanes(lanes))), main]
+    merge = [first_merge, *_walk(first_merge, lambda e: e.getOutgoing(), _lanes(lanes + 1))]
+    down = _walk(merge[-1], lambda e: e.getOutgoing(), _lanes(lanes))
+    if not down:
+        raise SiteError(
+            f"{where}: the acceleration lane of {first_merge.getID()!r} does not end before "
+            "the network does: no mainline downstream of the merging area"
+        )
+    ramp_ids = _ramp_chain(ramp)
+    edges = {e.getID(): e for e in (*up, *merge, *down)}
+    edges.update({rid: net.getEdge(rid) for rid in ramp_ids})
+    return Found(
+        upstream=tuple(e.getID() for e in up),
+        merge=tuple(e.getID() for e in merge),
+        downstream=tuple(e.getID() for e in down),
+        ramp=tuple(ramp_ids),
+        lanes=lanes,
+        lengths={k: e.getLength() for k, e in edges.items()},
+        lanes_of={k: e.getLaneNumber() for k, e in edges.items()},
+        mainline_kmh=_one_speed([*up, *merge, *down], "mainline", where),
+        ramp_kmh=_one_speed([edges[r] for r in ramp_ids], "ramp", where),
+    )
+
+
+def _lanes(n: int):
+    return lambda e: e.getLaneNumber() == n
+
+
+def _one_speed(edges: Sequence, what: str, where: str) -> float:
+    speeds = {round(e.getSpeed() * KMH_PER_MPS, 1) for e in edges}
+    if len(speeds) != 1:
+        raise SiteError(
+            f"{where}: the {what} has several speed limits ({', '.join(map(str, sorted(speeds)))}"
+            f" km/h); the plan needs one (v_O on the mainline, v_r on the ramp)"
+        )
+    return speeds.pop()
+
+
+def site_of(found: Found, name: str, wp_to_mp_m: float, net_file: Path | None = None) -> Site:
+    """The Site of a found on-ramp; with ``net_file`` (a derived network) its sections are
+    the mainline edges as they are."""
+    if len(found.ramp) != 1:
+        raise SiteError(
+            f"site {name!r}: the ramp is {len(found.ramp)} edges of different kinds "
+            f"({', '.join(found.ramp)}); the WP and its queue need one edge: give them the "
+            "same speed and lane count so they join"
+        )
+    sections, x = [], 0.0
+    merge = set(found.merge)
+    for e in found.mainline:
+        length = found.lengths[e]
+        sections.append(Section(e, x, x + length, found.lanes_of[e], e in merge))
+        x += length
+    return Site(
+        name=name,
+        upstream_m=found.length(found.upstream),
+        merge_area_m=found.length(found.merge),
+        downstream_m=found.length(found.downstream),
+        ramp_m=found.length(found.ramp),
+        lanes=found.lanes,
+        wp_to_mp_m=wp_to_mp_m,
+        mainline_kmh=found.mainline_kmh,
+        ramp_kmh=found.ramp_kmh,
+        ramp_edge=found.ramp[0],
+        given_sections=tuple(sections) if net_file is not None else (),
+        net_file=net_file,
+    )
+
+
+# -- the derived network -----------------------------------------------------------------
+
+
+def _netconvert(args: Sequence[str]) -> None:
+    cmd = [str(site_mod.netconvert_binary()), *args, "--no-warnings", "true"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+        raise SiteError(f"netconvert could not derive the site's network: {last}")
+
+
+def _plain(net: Path, prefix: Path, *, join: bool = False) -> dict[str, Path]:
+    """The plain-XML files of a network without junction interiors; ``join``: consecutive
+    edges of the same kind joined into one."""
+    _netconvert(
+        [
+            "--sumo-net-file",
+            str(net),
+            "--plain-output-prefix",
+            str(prefix),
+            "--geometry.remove",
+            str(join).lower(),
+            "--no-internal-links",
+            "true",
+            "--offset.disable-normalization",
+            "true",
+        ]
+    )
+    return {k: Path(f"{prefix}.{k}.xml") for k in ("nod", "edg", "con", "tll", "typ")}
+
+
+def _build(files: Mapping[str, Path], out: Path) -> Path:
+    args = [
+        f"--{flag}-files={files[kind]}"
+        for kind, flag in (
+            ("nod", "node"),
+            ("edg", "edge"),
+            ("con", "connection"),
+            ("tll", "tllogic"),
+            ("typ", "type"),
+        )
+        if files[kind].is_file()
+    ]
+    _netconvert(
+        [
+            *args,
+            "--output-file",
+            str(out),
+            "--no-internal-links",
+            "true",
+            "--offset.disable-normalization",
+            "true",
+            "--precision",
+            "4",
+        ]
+    )
+    return out
+
+
+def split_positions(site: Site, found: Found) -> dict[str, list[float]]:
+    """Where each mainline edge is cut (edge positions): every 100 m of x, and MP, the lane's
+    end, EM and the static ban's start; none within 1 m of the edge's ends."""
+    cuts = {x * SECTION_M for x in range(int(site.end_x // SECTION_M) + 1)}
+    cuts |= {site.mp_x, site.merge_end_x, site.em_x, site.static_ban_start_x}
+    out, x = {}, 0.0
+    for e in found.mainline:
+        length = found.lengths[e]
+        inside = sorted(c - x for c in cuts if x + MIN_SPLIT_M < c < x + length - MIN_SPLIT_M)
+        if inside:
+            out[e] = inside
+        x += length
+    return out
+
+
+def _add_splits(files: Mapping[str, Path], splits: Mapping[str, list[float]]) -> None:
+    """Cut the edges: edge X becomes X, X.1, X.2, ...; connections out of X now leave from
+    its last part."""
+    tree = ET.parse(files["edg"])
+    last = {}
+    for el in tree.getroot().iter("edge"):
+        edge_id = el.get("id")
+        for k, pos in enumerate(splits.get(edge_id, ()), start=1):
+            before = edge_id if k == 1 else f"{edge_id}.{k - 1}"
+            ET.SubElement(el, "split", pos=f"{pos:.4f}", idBefore=before, idAfter=f"{edge_id}.{k}")
+            last[edge_id] = f"{edge_id}.{k}"
+    tree.write(files["edg"], encoding="utf-8", xml_declaration=True)
+    if files["con"].is_file():
+        cons = ET.parse(files["con"])
+        for el in cons.getroot().iter("connection"):
+            el.set("from", last.get(el.get("from"), el.get("from")))
+        cons.write(files["con"], encoding="utf-8", xml_declaration=True)
+
+
+def _add_static_ban(edg: Path, site: Site) -> None:
+    """changeRight on the inner lane next to the outer one, on the static ban's sections."""
+    banned = {s.edge_id: s.inner_lane for s in site.static_ban_sections()}
+    classes = " ".join(BANNED_CHANGE_CLASSES)
+    tree = ET.parse(edg)
+    for el in tree.getroot().iter("edge"):
+        lane = banned.get(el.get("id"))
+        if lane is None:
+            continue
+        target = next((x for x in el.iter("lane") if x.get("index") == str(lane)), None)
+        if target is None:
+            target = ET.SubElement(el, "lane", index=str(lane))
+        target.set("changeRight", classes)
+    tree.write(edg, encoding="utf-8", xml_declaration=True)
+
+
+def derive(net_file: Path, hints: Hints, name: str, wp_to_mp_m: float, out_dir: Path) -> Site:
+    """Derive the site's network from the user's into ``out_dir`` and return its Site."""
+    where = str(net_file)
+    find(read_net(net_file), hints, where)  # refuse early, on the user's own edge ids
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        plain = _plain(net_file, Path(tmp) / JOINED, join=True)
+        joined = _build(plain, Path(tmp) / f"{JOINED}.net.xml")
+        found = find(read_net(joined), _joined_hints(hints, net_file, joined), where)
+        rough = site_of(found, name, wp_to_mp_m)
+        files = _plain(joined, Path(tmp) / SPLIT)
+        _add_splits(files, split_positions(rough, found))
+        split = _build(files, Path(tmp) / f"{SPLIT}.net.xml")
+        found = find(read_net(split), Hints(), where)
+        sectioned = site_of(found, name, wp_to_mp_m, net_file=split)
+        files = _plain(split, Path(tmp) / FINAL)
+        _add_static_ban(files["edg"], sectioned)
+        final = _build(files, out_dir / f"{FINAL}.net.xml")
+    return site_of(find(read_net(final), Hints(), where), name, wp_to_mp_m, net_file=final)
+
+
+def _joined_hints(hints: Hints, before: Path, after: Path) -> Hints:
+    """Joining keeps a merge unique in networks without hints; with hints, the joined edges
+    keep the id of their first part, so a hint on a later part is mapped to it."""
+    if hints == Hints():
+        return hints
+    ids = {e.getID() for e in read_net(after).getEdges()}
+
+    def mapped(edge_id: str | None) -> str | None:
+        if edge_id is None or edge_id in ids:
+            return edge_id
+        return None  # joined into another edge: no longer needed to choose
+
+    return Hints(
+        mapped(hints.ramp_edge),
+        mapped(hints.merge_point),
+        tuple(e for e in hints.mainline_edges if e in ids),
+    )
+
+
+def cache_dir() -> Path:
+    """Where derived networks are kept between commands (``COMC_SUMO_CACHE`` or the user's
+    cache folder)."""
+    base = os.environ.get("COMC_SUMO_CACHE") or os.environ.get("XDG_CACHE_HOME")
+    root = Path(base) if base else Path.home() / ".cache"
+    return root / "comc_sumo" / "sites"
+
+
+def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where: str) -> Site:
+    """The Site of a scenario's ``[site] net_file = ...`` table (a path relative to the
+    scenario file), derived once and cached by the network's content, the hints and the
+    package's version."""
+    from comc_sumo.experiment import package_version
+
+    unknown = sorted(set(table) - set(NET_KEYS))
+    if unknown:
+        raise SiteError(
+            f"{where}: [site] with net_file has no key {unknown[0]!r}; known: "
+            f"{', '.join(NET_KEYS)} (the lengths come from the network)"
+        )
+    given = Path(str(table["net_file"])).expanduser()
+    if not given.is_absolute():
+        if scenario_dir is None:
+            raise SiteError(f"{where}: site.net_file {given} must be an absolute path here")
+        given = scenario_dir / given
+    net_file = given.resolve()
+    hints = _hints(table, where)
+    name = str(table.get("name", net_file.name.removesuffix(".net.xml")))
+    wp = table.get("wp_to_mp_m", Site().wp_to_mp_m)
+    if not (isinstance(wp, int | float) and not isinstance(wp, bool) and 0 < wp < math.inf):
+        raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
+    if not net_file.is_file():
+        raise SiteError(f"{where}: site.net_file {net_file} does not exist")
+    key = hashlib.sha256(
+        net_file.read_bytes() + repr((hints, name, float(wp), package_version())).encode()
+    ).hexdigest()[:16]
+    folder = cache_dir() / key
+    final = folder / f"{FINAL}.net.xml"
+    try:
+        if not final.is_file():
+            _derive_into(folder, net_file, hints, name, float(wp))
+        return site_of(find(read_net(final), Hints(), where), name, float(wp), final)
+    except SiteError as exc:
+        text = str(exc)
+        raise SiteError(text if text.startswith(where) else f"{where}: {text}") from None
+
+
+def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str, wp: float) -> None:
+    """Derive in a scratch folder beside the cache entry and rename it into place, so a
+    half-written entry is never read (and two commands deriving at once both succeed)."""
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".deriving-"))
+    try:
+        derive(net_file, hints, name, wp, tmp)
+        with contextlib.suppress(OSError):  # another command put the same entry there first
+            tmp.replace(folder)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _hints(table: Mapping[str, Any], where: str) -> Hints:
+    for key in ("ramp_edge", "merge_point"):
+        if key in table and not isinstance(table[key], str):
+            raise SiteError(f"{where}: site.{key} = {table[key]!r} must be an edge id")
+    main = table.get("mainline_edges", [])
+    if not (isinstance(main, list) and all(isinstance(e, str) for e in main)):
+        raise SiteError(f"{where}: site.mainline_edges = {main!r} must be a list of edge ids")
+    return Hints(table.get("ramp_edge"), table.get("merge_point"), tuple(main))
