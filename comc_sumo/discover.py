@@ -226,8 +226,9 @@ def _netconvert(args: Sequence[str]) -> None:
     cmd = [str(site_mod.netconvert_binary()), *args, "--no-warnings", "true"]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
-        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
-        raise SiteError(f"netconvert could not derive the site's network: {last}")
+        lines = done.stderr.strip().splitlines()
+        first = next((x for x in lines if x.startswith("Error")), lines[-1] if lines else "")
+        raise SiteError(f"netconvert could not derive the site's network: {first or 'no message'}")
 
 
 def _plain(net: Path, prefix: Path, *, join: bool = False) -> dict[str, Path]:
@@ -278,19 +279,55 @@ def _build(files: Mapping[str, Path], out: Path) -> Path:
     return out
 
 
-def split_positions(site: Site, found: Found) -> dict[str, list[float]]:
-    """Where each mainline edge is cut (edge positions): every 100 m of x, and MP, the lane's
-    end, EM and the static ban's start; none within 1 m of the edge's ends."""
+def split_positions(site: Site, found: Found, net) -> dict[str, list[float]]:
+    """Where each mainline edge is cut: every 100 m of x, and MP, the lane's end, EM and the
+    static ban's start; none within 1 m of the edge's ends.
+
+    x runs along the lanes (SUMO's positions), netconvert cuts along the edge's geometry
+    from node to node; a junction pulls the lanes back from its node, so each cut is mapped
+    through the point it falls on: lane position -> point on the lane -> offset along the
+    edge's geometry.
+    """
     cuts = {x * SECTION_M for x in range(int(site.end_x // SECTION_M) + 1)}
     cuts |= {site.mp_x, site.merge_end_x, site.em_x, site.static_ban_start_x}
     out, x = {}, 0.0
     for e in found.mainline:
         length = found.lengths[e]
         inside = sorted(c - x for c in cuts if x + MIN_SPLIT_M < c < x + length - MIN_SPLIT_M)
-        if inside:
-            out[e] = inside
+        edge = net.getEdge(e)
+        top = _geometry_length(edge) - MIN_SPLIT_M
+        mapped = sorted({round(_geometry_offset(edge, pos), 4) for pos in inside})
+        # a cut that falls where a junction has pulled the lanes past the edge's node stays
+        # uncut: that section is longer than 100 m by the junction's reach
+        mapped = [g for g in mapped if MIN_SPLIT_M < g < top]
+        if mapped:
+            out[e] = mapped
         x += length
     return out
+
+
+def _geometry_offset(edge, lane_pos_m: float) -> float:
+    """The offset along an edge's node-to-node geometry of a position on its lane 0."""
+    from sumolib import geomhelper
+
+    lane = edge.getLane(0)
+    shape = lane.getShape()
+    along = lane_pos_m * geomhelper.polyLength(shape) / lane.getLength()  # SUMO's length factor
+    point = geomhelper.positionAtShapeOffset(shape, along)
+    return geomhelper.polygonOffsetWithMinimumDistanceToPoint(point, _geometry(edge))
+
+
+def _geometry(edge) -> list[tuple[float, float]]:
+    """An edge's geometry as netconvert cuts it: from its node, through its shape points,
+    to its node."""
+    inner = edge.getRawShape()[1:-1]
+    return [edge.getFromNode().getCoord(), *inner, edge.getToNode().getCoord()]
+
+
+def _geometry_length(edge) -> float:
+    from sumolib import geomhelper
+
+    return geomhelper.polyLength(_geometry(edge))
 
 
 def _add_splits(files: Mapping[str, Path], splits: Mapping[str, list[float]]) -> None:
@@ -339,7 +376,7 @@ def derive(net_file: Path, hints: Hints, name: str, wp_to_mp_m: float, out_dir: 
         found = find(read_net(joined), _joined_hints(hints, net_file, joined), where)
         rough = site_of(found, name, wp_to_mp_m)
         files = _plain(joined, Path(tmp) / SPLIT)
-        _add_splits(files, split_positions(rough, found))
+        _add_splits(files, split_positions(rough, found, read_net(joined)))
         split = _build(files, Path(tmp) / f"{SPLIT}.net.xml")
         found = find(read_net(split), Hints(), where)
         sectioned = site_of(found, name, wp_to_mp_m, net_file=split)

@@ -88,12 +88,21 @@ class RunSpec:
             )
         if self.seed < 0:
             raise ParameterError(f"seed {self.seed} must be >= 0")
-        if self.case.is_metered and self.scenario.site.net_file is not None:
+        if self.case.is_metered:
+            self._check_meter_fits()
+
+    def _check_meter_fits(self) -> None:
+        """The alinea case needs the project's metered network and settings that fit."""
+        if self.scenario.site.net_file is not None:
             raise ParameterError(
                 f"{self.scenario.name}: the alinea case needs a metered network, which the "
                 "project builds for its own sites only; run base and comc on a site found in "
                 "your network"
             )
+        try:
+            self.scenario.alinea.check_fits(self.scenario.site)
+        except ParameterError as exc:
+            raise ParameterError(f"{self.scenario.name}: {exc} (set it in [alinea])") from None
 
     def folder(self, out_root: Path) -> Path:
         return layout.run_folder(out_root, self.scenario.name, self.case.label, self.seed)

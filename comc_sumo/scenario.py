@@ -286,10 +286,11 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     )
     if "site" in data:
         _check_site_holds(scenario)
-    try:
-        alinea.check_fits(on_ramp)
-    except ComcError as exc:
-        raise ScenarioError(f"{where}: {exc}") from None
+    if "alinea" in data:  # the user's own meter settings: checked against the site now
+        try:
+            alinea.check_fits(on_ramp)
+        except ComcError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
     return scenario
 
 

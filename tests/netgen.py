@@ -90,7 +90,7 @@ def _ramp_start(mp: float, ramp_m: float, curved: bool) -> str:
     if curved:  # a quarter circle of radius r has length pi r / 2
         r = 2 * ramp_m / math.pi
         return f'<node id="rs" x="{mp - r:.2f}" y="{-r:.2f}"/>'
-    return f'<node id="rs" x="{mp - ramp_m:.2f}" y="-40"/>'
+    return f'<node id="rs" x="{mp - ramp_m:.2f}" y="-12"/>'
 
 
 def _ramp_edge(mp: float, ramp_m: float, curved: bool, to: str) -> str:

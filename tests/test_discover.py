@@ -1,0 +1,134 @@
+"""Sites found in networks a user brings: straight, curved, three lanes, and the bad ones."""
+
+import xml.etree.ElementTree as ET
+
+import pytest
+from netgen import on_ramp_net
+
+from comc_sumo import discover
+from comc_sumo.discover import Hints, derive, find, read_net
+from comc_sumo.errors import ScenarioError
+from comc_sumo.paths import SCENARIO_DIR
+from comc_sumo.scenario import load_scenario
+
+
+@pytest.fixture(autouse=True)
+def own_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("COMC_SUMO_CACHE", str(tmp_path / "cache"))
+
+
+def scenario(tmp_path, net, extra="", q_m=2200, q_r=500):
+    path = tmp_path / "own.toml"
+    path.write_text(
+        f"duration_s = 600\n[demand]\nq_m_vph_per_lane = {q_m}\nq_r_vph = {q_r}\n"
+        f'[site]\nnet_file = "{net.name}"\n{extra}\n'
+    )
+    return path
+
+
+@pytest.mark.parametrize("curved", [False, True])
+def test_a_straight_or_curved_ramp_is_found_with_its_lengths(tmp_path, curved):
+    net = on_ramp_net(tmp_path, curved=curved)
+    found = find(read_net(net), Hints(), "t")
+    assert (found.upstream, found.merge, found.downstream, found.ramp) == (
+        ("A0", "A1"),
+        ("M",),
+        ("D",),
+        ("R",),
+    )
+    assert found.lanes == 2 and found.mainline_kmh == 120.0 and found.ramp_kmh == 60.0
+    s = derive(net, Hints(), "mine", 260.0, tmp_path / "derived")
+    # x runs along SUMO's lanes: the merge junction takes a few metres off the node distances
+    assert s.mp_x == pytest.approx(1500.0, abs=10.0)
+    assert s.merge_area_m == pytest.approx(300.0, abs=10.0)
+    assert s.ramp_m == pytest.approx(500.0, abs=10.0)  # the arc is as long as the straight ramp
+    # sections of about 100 m, with boundaries at MP and the lane's end, and within a few
+    # metres of EM and the ban's start (netconvert's cuts move with its length factors)
+    assert max(x.length_m for x in s.sections) <= 110.0
+    xs = [x.x0 for x in s.sections]
+    for point, tol in (
+        (s.mp_x, 0.01),
+        (s.merge_end_x, 0.01),
+        (s.em_x, 5),
+        (s.static_ban_start_x, 5),
+    ):
+        assert min(abs(x - point) for x in xs) < tol, point
+    assert [x.is_merge_area for x in s.sections].count(True) == 3
+    # the static ban sits on the inner lane of the sections from MP - 200 m to EM
+    banned = {
+        el.get("id")
+        for el in ET.parse(s.net_file).iter("lane")
+        if el.get("changeRight") == "emergency authority"
+    }
+    assert banned == {x.lane_id(x.inner_lane) for x in s.static_ban_sections()}
+    assert (tmp_path / "user.net.xml").read_bytes() == net.read_bytes()  # never changed
+
+
+def test_three_lanes_are_found_and_split(tmp_path):
+    s = derive(on_ramp_net(tmp_path, lanes=3), Hints(), "three", 260.0, tmp_path / "d")
+    assert s.lanes == 3 and s.section_at(s.mp_x).lanes == 4
+    assert s.control_loops[-1] == "ctl_ramp" and len(s.control_loops) == 4
+
+
+def test_two_ramps_need_a_hint_and_a_hint_chooses(tmp_path):
+    net = on_ramp_net(tmp_path, second_merge_at_m=1200.0, down_m=600.0)
+    with pytest.raises(ScenarioError, match="2 candidate on-ramps") as err:
+        find(read_net(net), Hints(), "t")
+    assert "ramp_edge" in str(err.value) and "\n" not in str(err.value)
+    assert find(read_net(net), Hints(ramp_edge="R2"), "t").ramp == ("R2",)
+    assert find(read_net(net), Hints(merge_point="M"), "t").ramp == ("R",)
+
+
+def test_a_scenario_runs_on_a_found_site_and_the_speed_limit_is_v_o(tmp_path):
+    on_ramp_net(tmp_path, kmh=100.0)
+    s = load_scenario(scenario(tmp_path, tmp_path / "user.net.xml", q_m=2000, q_r=300))
+    assert s.site.net_file is not None and s.site.ramp_edge == "R"
+    assert s.params.v_o_kmh == 100.0 and s.site.mainline_kmh == 100.0
+    assert s.plan().v_c_kmh < 100.0
+    again = load_scenario(scenario(tmp_path, tmp_path / "user.net.xml", q_m=2000, q_r=300))
+    assert again.site == s.site  # from the cache, the same site
+
+
+@pytest.mark.parametrize(
+    ("build", "extra", "says"),
+    [
+        ({"ramp_m": 150.0}, "", "puts the WP before the ramp's start"),
+        ({"ramp_m": 350.0}, "", "of queue and 31 m to stop behind it"),
+        ({"up_edges_m": (500.0, 400.0)}, "", "shorter than the plan's d = 1139 m"),
+        ({"lanes": 5}, "", "the mainline has 5 lanes; the project handles 2 to 4"),
+        ({}, 'ramp_edge = "nope"', "no on-ramp found matching the hints"),
+        ({}, "lanes = 3", "has no key 'lanes'"),
+    ],
+)
+def test_a_bad_site_is_one_line_naming_what_to_change(tmp_path, build, extra, says):
+    net = on_ramp_net(tmp_path, **build)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario(tmp_path, net, extra))
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_file_that_is_not_a_network_is_refused(tmp_path):
+    junk = tmp_path / "junk.net.xml"
+    junk.write_text("<routes/>")
+    with pytest.raises(ScenarioError, match="is not a SUMO network"):
+        load_scenario(scenario(tmp_path, junk))
+    junk.write_text("not xml at all")
+    with pytest.raises(ScenarioError, match="is not a SUMO network"):
+        load_scenario(scenario(tmp_path, junk))
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario(scenario(tmp_path, tmp_path / "missing.net.xml"))
+
+
+def test_a_network_without_an_on_ramp_is_refused(tmp_path):
+    net = on_ramp_net(tmp_path)
+    text = net.read_text().replace('from="R"', 'from="R_gone"')
+    plain = tmp_path / "plain.net.xml"
+    plain.write_text(text)  # a network whose ramp leads nowhere: no merge
+    with pytest.raises(ScenarioError):
+        load_scenario(scenario(tmp_path, plain))
+
+
+def test_the_shipped_curved_example_is_found(tmp_path):
+    s = load_scenario(SCENARIO_DIR / "sites" / "curved-ramp.toml")
+    assert s.site.ramp_edge == "R" and s.site.net_file.name == f"{discover.FINAL}.net.xml"
+    assert s.site.upstream_m == pytest.approx(1500.0, abs=1.0)
