@@ -132,3 +132,14 @@ def test_the_shipped_curved_example_is_found(tmp_path):
     s = load_scenario(SCENARIO_DIR / "sites" / "curved-ramp.toml")
     assert s.site.ramp_edge == "R" and s.site.net_file.name == f"{discover.FINAL}.net.xml"
     assert s.site.upstream_m == pytest.approx(1500.0, abs=1.0)
+
+
+def test_a_bad_site_stops_the_run_command_before_anything_is_written(tmp_path, capsys):
+    from comc_sumo.run import main
+
+    path = scenario(tmp_path, on_ramp_net(tmp_path, second_merge_at_m=1200.0))
+    out = tmp_path / "out"
+    assert main(["--scenario", str(path), "--seeds", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "2 candidate on-ramps" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
