@@ -22,7 +22,6 @@ import hashlib
 import math
 import os
 import shutil
-import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
@@ -222,19 +221,10 @@ def site_of(found: Found, name: str, wp_to_mp_m: float, net_file: Path | None = 
 # -- the derived network -----------------------------------------------------------------
 
 
-def _netconvert(args: Sequence[str]) -> None:
-    cmd = [str(site_mod.netconvert_binary()), *args, "--no-warnings", "true"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        lines = done.stderr.strip().splitlines()
-        first = next((x for x in lines if x.startswith("Error")), lines[-1] if lines else "")
-        raise SiteError(f"netconvert could not derive the site's network: {first or 'no message'}")
-
-
 def _plain(net: Path, prefix: Path, *, join: bool = False) -> dict[str, Path]:
     """The plain-XML files of a network without junction interiors; ``join``: consecutive
     edges of the same kind joined into one."""
-    _netconvert(
+    site_mod.netconvert(
         [
             "--sumo-net-file",
             str(net),
@@ -263,7 +253,7 @@ def _build(files: Mapping[str, Path], out: Path) -> Path:
         )
         if files[kind].is_file()
     ]
-    _netconvert(
+    site_mod.netconvert(
         [
             *args,
             "--output-file",

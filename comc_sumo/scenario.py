@@ -257,9 +257,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
     on_ramp = _site(data, where, source)
-    if (on_ramp.mainline_kmh, on_ramp.ramp_kmh) != (params.v_o_kmh, params.v_r_kmh):
-        # a network's own speed limits are the plan's v_O and v_r (one source of truth)
-        params = params.replace(v_o_kmh=on_ramp.mainline_kmh, v_r_kmh=on_ramp.ramp_kmh)
+    params = _with_site_speeds(params, on_ramp)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
     except ComcError as exc:
@@ -284,14 +282,26 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         alinea=alinea,
         site=on_ramp,
     )
+    _check_site_fits(scenario, data, where)
+    return scenario
+
+
+def _with_site_speeds(params: ModelParams, on_ramp: Site) -> ModelParams:
+    """A network's own speed limits are the plan's v_O and v_r (one source of truth)."""
+    if (on_ramp.mainline_kmh, on_ramp.ramp_kmh) == (params.v_o_kmh, params.v_r_kmh):
+        return params
+    return params.replace(v_o_kmh=on_ramp.mainline_kmh, v_r_kmh=on_ramp.ramp_kmh)
+
+
+def _check_site_fits(scenario: Scenario, data: Mapping[str, Any], where: str) -> None:
+    """A site of the scenario's own holds its plan; the user's own meter settings fit it."""
     if "site" in data:
         _check_site_holds(scenario)
-    if "alinea" in data:  # the user's own meter settings: checked against the site now
+    if "alinea" in data:
         try:
-            alinea.check_fits(on_ramp)
+            scenario.alinea.check_fits(scenario.site)
         except ComcError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
-    return scenario
 
 
 def _site(data: Mapping[str, Any], where: str, source: Path | None) -> Site:

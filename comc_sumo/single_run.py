@@ -252,7 +252,12 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         "scenario_toml": s.source.read_text(encoding="utf-8") if s.source else None,
         "table_rows": rows,  # what a complete folder holds, to tell a table cut short
     }
-    # every vehicle accounted for, by our table and by SUMO's own counts alike
+    return _judged(summary)
+
+
+def _judged(summary: dict) -> dict:
+    """The summary with its verdict: every vehicle accounted for, by our table and by SUMO's
+    own counts alike, and nothing that makes the run invalid."""
     summary["conservation_ok"] = bool(
         summary["sumo_loaded"] == summary["loaded"]
         and summary["sumo_inserted"] == summary["loaded"] - summary["not_inserted"]

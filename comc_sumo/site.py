@@ -27,7 +27,7 @@ import hashlib
 import itertools
 import math
 import subprocess
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -494,34 +494,42 @@ def build_network(
         path.write_text(text, encoding="utf-8")
         files[kind] = path
     net = out_dir / f"{stem}.net.xml"
-    cmd = [
-        str(netconvert_binary()),
-        "--node-files",
-        str(files["nod"]),
-        "--edge-files",
-        str(files["edg"]),
-        "--connection-files",
-        str(files["con"]),
-        "--output-file",
-        str(net),
-        # Straight joins of equal sections need no junction interior; without internal
-        # lanes every edge keeps its exact length, so x is exact along the whole path.
-        "--no-internal-links",
-        "true",
-        "--no-turnarounds",
-        "true",
-        "--offset.disable-normalization",
-        "true",
-        "--output.street-names",
-        "false",
-        # 120 km/h is 33.3333 m/s; the default 2 decimals would make it 119.988 km/h
-        "--precision",
-        "4",
-        "--no-warnings",
-        "true",
-    ]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    netconvert(
+        [
+            "--node-files",
+            str(files["nod"]),
+            "--edge-files",
+            str(files["edg"]),
+            "--connection-files",
+            str(files["con"]),
+            "--output-file",
+            str(net),
+            # Straight joins of equal sections need no junction interior; without internal
+            # lanes every edge keeps its exact length, so x is exact along the whole path.
+            "--no-internal-links",
+            "true",
+            "--no-turnarounds",
+            "true",
+            "--offset.disable-normalization",
+            "true",
+            "--output.street-names",
+            "false",
+            # 120 km/h is 33.3333 m/s; the default 2 decimals would make it 119.988 km/h
+            "--precision",
+            "4",
+        ]
+    )
     return net
+
+
+def netconvert(args: Sequence[str]) -> None:
+    """Run the pinned netconvert (warnings off); a failure is one line with its first error."""
+    cmd = [str(netconvert_binary()), *args, "--no-warnings", "true"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        lines = done.stderr.strip().splitlines()
+        first = next((x for x in lines if x.startswith("Error")), lines[-1] if lines else "")
+        raise SiteError(f"netconvert could not build the network: {first or 'no message'}")
 
 
 def site_lines(site: Site, d_m: float | None = None) -> list[str]:

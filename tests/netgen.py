@@ -4,10 +4,9 @@ a curved ramp, several merges. Built with the pinned netconvert from plain XML."
 from __future__ import annotations
 
 import math
-import subprocess
 from pathlib import Path
 
-from comc_sumo.site import netconvert_binary
+from comc_sumo.site import netconvert
 
 
 def on_ramp_net(
@@ -114,21 +113,6 @@ def _netconvert(folder: Path, name: str, nodes, edges, cons) -> Path:
     files["con"] = folder / f"{name}.con.xml"
     files["con"].write_text("<connections>\n" + "\n".join(cons) + "\n</connections>\n")
     net = folder / f"{name}.net.xml"
-    subprocess.run(
-        [
-            str(netconvert_binary()),
-            "-n",
-            str(files["nod"]),
-            "-e",
-            str(files["edg"]),
-            "-x",
-            str(files["con"]),
-            "-o",
-            str(net),
-            "--no-warnings",
-            "true",
-        ],
-        check=True,
-        capture_output=True,
-    )
+    args = ["-n", files["nod"], "-e", files["edg"], "-x", files["con"], "-o", net]
+    netconvert([str(a) for a in args])
     return net
