@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 
 from comc_sumo import layout
@@ -173,7 +173,8 @@ def _run_in_pool(
     (this process has no SUMO open: libsumo is started only inside a run)."""
     own = executor is None
     if own:
-        method = "fork" if workers == 1 and while_waiting is not None else "spawn"
+        forkable = "fork" in get_all_start_methods()
+        method = "fork" if workers == 1 and while_waiting is not None and forkable else "spawn"
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=get_context(method), initializer=_ignore_sigint
         )

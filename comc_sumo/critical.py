@@ -55,6 +55,11 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.scenario == "all" or "," in args.scenario:
         raise UsageError(f"--scenario {args.scenario!r}: give one scenario, whose base breaks down")
     s = load_scenario(args.scenario)
+    if not s.site.is_study:  # the file holds the study site's measurements only
+        raise UsageError(
+            f"--scenario {args.scenario!r} runs on site {s.site.name!r}: the critical occupancy "
+            "is measured and stored for the study's site only"
+        )
     open_meter = dataclasses.replace(s.alinea, hold_green=True)
     s = dataclasses.replace(s, name=f"{s.name}-meter-open", alinea=open_meter)
     specs = [

@@ -8,18 +8,19 @@ not branch, the ramp upstream while it keeps one lane; the acceleration lane end
 edge drops back to L lanes. Hints (``ramp_edge``, ``merge_point``, ``mainline_edges``) pick
 one merge where a network has several.
 
-The user's file is never changed. The project derives a network from it (``derive``):
-consecutive edges of the same kind are joined, junctions lose their interior (every edge keeps
-its exact length, so the mainline coordinate is exact), the mainline is split into sections
-of at most 100 m with boundaries at MP, the lane's end, EM and the static ban's start, and the
-static one-sided ban is written onto the lanes that need it. ``docs/sites.md`` has the rules.
+The user's file is never changed. The project derives a network from it (``derive``): only
+the found edges are kept, consecutive edges of the same kind are joined, junctions lose their
+interior (every edge keeps its exact length, so the mainline coordinate is exact), the
+mainline is split into sections of at most 100 m with boundaries at MP, the lane's end, EM
+and the static ban's start (checked after the cut), and the static one-sided ban is written
+onto the lanes that need it. ``docs/sites.md`` has the rules.
 """
 
 from __future__ import annotations
 
 import contextlib
+import gzip
 import hashlib
-import math
 import os
 import shutil
 import tempfile
@@ -31,10 +32,20 @@ from typing import Any
 
 from comc_sumo import site as site_mod
 from comc_sumo.params import KMH_PER_MPS
-from comc_sumo.site import BANNED_CHANGE_CLASSES, LANES, SECTION_M, Section, Site, SiteError
+from comc_sumo.site import (
+    BANNED_CHANGE_CLASSES,
+    LANES,
+    SECTION_M,
+    Section,
+    Site,
+    SiteError,
+    wp_rule_m,
+)
 
 NET_KEYS = ("name", "net_file", "ramp_edge", "merge_point", "mainline_edges", "wp_to_mp_m")
 MIN_SPLIT_M = 1.0  # no section shorter than this: a boundary that close to a node is the node
+CUT_TOLERANCE_M = 0.05  # a derived boundary this close to its target is at it
+DERIVE_FORMAT = 2  # bump when the derivation changes: cached networks of another are redone
 JOINED, SPLIT, FINAL = "joined", "split", "site"
 
 
@@ -73,9 +84,10 @@ def read_net(net_file: Path):
 
     if not net_file.is_file():
         raise SiteError(f"site.net_file {net_file} does not exist")
-    try:
-        root = next(ET.iterparse(net_file, events=("start",)))[1]
-    except (ET.ParseError, StopIteration, UnicodeDecodeError) as exc:
+    try:  # osmWebWizard and netconvert write .net.xml.gz as often as .net.xml
+        with gzip.open(net_file) if net_file.suffix == ".gz" else net_file.open("rb") as f:
+            root = next(ET.iterparse(f, events=("start",)))[1]
+    except (ET.ParseError, StopIteration, UnicodeDecodeError, OSError) as exc:
         raise SiteError(f"{net_file} is not a SUMO network (not XML: {exc})") from None
     if root.tag != "net":
         raise SiteError(f"{net_file} is not a SUMO network (its root is <{root.tag}>, not <net>)")
@@ -97,7 +109,8 @@ def _merges(net, hints: Hints) -> list[tuple[Any, Any, Any]]:
             if any(c.getToLane().getIndex() != 0 for c in conns):
                 continue
             for main in incoming:
-                if main is not ramp and main.getLaneNumber() == merge.getLaneNumber() - 1:
+                lanes = main.getLaneNumber()
+                if main is not ramp and lanes >= 2 and lanes == merge.getLaneNumber() - 1:
                     out.append((main, ramp, merge))
     if hints.merge_point:
         out = [t for t in out if t[2].getID() == hints.merge_point]
@@ -122,7 +135,7 @@ def _walk(edge, step, keep) -> list:
 
 
 def _ramp_chain(ramp) -> list[str]:
-    back = _walk(ramp, lambda e: e.getIncoming(), lambda n: n.getLaneNumber() == 1)
+    back = _walk(ramp, _into, _kind(1, ramp.getSpeed()))
     return [e.getID() for e in reversed(back)] + [ramp.getID()]
 
 
@@ -149,14 +162,16 @@ def find(net, hints: Hints, where: str) -> Found:
             f"{where}: the mainline has {lanes} lanes; the project handles "
             f"{LANES[0]} to {LANES[-1]}"
         )
-    up = [*reversed(_walk(main, lambda e: e.getIncoming(), _lanes(lanes))), main]
-    merge = [first_merge, *_walk(first_merge, lambda e: e.getOutgoing(), _lanes(lanes + 1))]
-    down = _walk(merge[-1], lambda e: e.getOutgoing(), _lanes(lanes))
+    speed = main.getSpeed()
+    up = [*reversed(_walk(main, _into, _kind(lanes, speed))), main]
+    merge = [first_merge, *_walk(first_merge, _out_of, _kind(lanes + 1, speed))]
+    down = _walk(merge[-1], _out_of, _kind(lanes, speed))
     if not down:
         raise SiteError(
             f"{where}: the acceleration lane of {first_merge.getID()!r} does not end before "
             "the network does: no mainline downstream of the merging area"
         )
+    _check_lane_roles(main, merge, down[0], where)
     ramp_ids = _ramp_chain(ramp)
     edges = {e.getID(): e for e in (*up, *merge, *down)}
     edges.update({rid: net.getEdge(rid) for rid in ramp_ids})
@@ -173,8 +188,35 @@ def find(net, hints: Hints, where: str) -> Found:
     )
 
 
-def _lanes(n: int):
-    return lambda e: e.getLaneNumber() == n
+def _into(edge):
+    return edge.getIncoming()
+
+
+def _out_of(edge):
+    return edge.getOutgoing()
+
+
+def _kind(lanes: int, speed_mps: float):
+    """Edges of this many lanes and this speed limit: the walks stop where either changes
+    (an OpenStreetMap road changes its limit at the end of the stretch a site is about)."""
+    return lambda e: e.getLaneNumber() == lanes and abs(e.getSpeed() - speed_mps) < 0.01
+
+
+def _check_lane_roles(main, merge: list, down, where: str) -> None:
+    """The mainline's lanes carry on as lanes 1..L of the merging area and lanes 0..L-1
+    after it; the acceleration lane (0) ends: what the controller and the detectors assume."""
+    for k in range(main.getLaneNumber()):
+        targets = {c.getToLane().getIndex() for c in main.getLane(k).getOutgoing()}
+        if targets and k + 1 not in targets:
+            raise SiteError(
+                f"{where}: mainline lane {main.getID()}_{k} does not continue as lane {k + 1} "
+                f"of {merge[0].getID()!r}: the lanes must keep their roles across the merge"
+            )
+    if any(c.getTo().getID() == down.getID() for c in merge[-1].getLane(0).getOutgoing()):
+        raise SiteError(
+            f"{where}: the acceleration lane {merge[-1].getID()}_0 continues into "
+            f"{down.getID()!r}: it must end where the merging area does"
+        )
 
 
 def _one_speed(edges: Sequence, what: str, where: str) -> float:
@@ -187,7 +229,13 @@ def _one_speed(edges: Sequence, what: str, where: str) -> float:
     return speeds.pop()
 
 
-def site_of(found: Found, name: str, wp_to_mp_m: float, net_file: Path | None = None) -> Site:
+def site_of(
+    found: Found,
+    name: str,
+    wp_to_mp_m: float | None,
+    net_file: Path | None = None,
+    source_digest: str = "",
+) -> Site:
     """The Site of a found on-ramp; with ``net_file`` (a derived network) its sections are
     the mainline edges as they are."""
     if len(found.ramp) != 1:
@@ -209,33 +257,36 @@ def site_of(found: Found, name: str, wp_to_mp_m: float, net_file: Path | None = 
         downstream_m=found.length(found.downstream),
         ramp_m=found.length(found.ramp),
         lanes=found.lanes,
-        wp_to_mp_m=wp_to_mp_m,
+        wp_to_mp_m=wp_rule_m(found.mainline_kmh) if wp_to_mp_m is None else wp_to_mp_m,
         mainline_kmh=found.mainline_kmh,
         ramp_kmh=found.ramp_kmh,
         ramp_edge=found.ramp[0],
         given_sections=tuple(sections) if net_file is not None else (),
         net_file=net_file,
+        source_digest=source_digest,
     )
 
 
 # -- the derived network -----------------------------------------------------------------
 
 
-def _plain(net: Path, prefix: Path, *, join: bool = False) -> dict[str, Path]:
-    """The plain-XML files of a network without junction interiors; ``join``: consecutive
-    edges of the same kind joined into one."""
+def _plain(net: Path, prefix: Path, *, keep: Sequence[str] = ()) -> dict[str, Path]:
+    """The plain-XML files of a network without junction interiors; ``keep``: only these
+    edges, and consecutive edges of the same kind among them joined into one."""
+    crop = ["--keep-edges.explicit", ",".join(keep), "--geometry.remove", "true"] if keep else []
     site_mod.netconvert(
         [
             "--sumo-net-file",
             str(net),
             "--plain-output-prefix",
             str(prefix),
-            "--geometry.remove",
-            str(join).lower(),
+            *crop,
             "--no-internal-links",
             "true",
             "--offset.disable-normalization",
             "true",
+            "--precision",
+            "4",
         ]
     )
     return {k: Path(f"{prefix}.{k}.xml") for k in ("nod", "edg", "con", "tll", "typ")}
@@ -269,42 +320,40 @@ def _build(files: Mapping[str, Path], out: Path) -> Path:
     return out
 
 
-def split_positions(site: Site, found: Found, net) -> dict[str, list[float]]:
-    """Where each mainline edge is cut: every 100 m of x, and MP, the lane's end, EM and the
-    static ban's start; none within 1 m of the edge's ends.
-
-    x runs along the lanes (SUMO's positions), netconvert cuts along the edge's geometry
-    from node to node; a junction pulls the lanes back from its node, so each cut is mapped
-    through the point it falls on: lane position -> point on the lane -> offset along the
-    edge's geometry.
-    """
+def cut_targets(site: Site, found: Found) -> dict[str, list[float]]:
+    """The x of every cut, per mainline edge: every 100 m, and MP, the lane's end, EM and
+    the static ban's start; none within 1 m of an edge's ends."""
     cuts = {x * SECTION_M for x in range(int(site.end_x // SECTION_M) + 1)}
     cuts |= {site.mp_x, site.merge_end_x, site.em_x, site.static_ban_start_x}
     out, x = {}, 0.0
     for e in found.mainline:
-        length = found.lengths[e]
-        inside = sorted(c - x for c in cuts if x + MIN_SPLIT_M < c < x + length - MIN_SPLIT_M)
-        edge = net.getEdge(e)
-        top = _geometry_length(edge) - MIN_SPLIT_M
-        mapped = sorted({round(_geometry_offset(edge, pos), 4) for pos in inside})
-        # a cut that falls where a junction has pulled the lanes past the edge's node stays
-        # uncut: that section is longer than 100 m by the junction's reach
-        mapped = [g for g in mapped if MIN_SPLIT_M < g < top]
-        if mapped:
-            out[e] = mapped
-        x += length
+        end = x + found.lengths[e]
+        inside = sorted(c for c in cuts if x + MIN_SPLIT_M < c < end - MIN_SPLIT_M)
+        if inside:
+            out[e] = inside
+        x = end
     return out
 
 
-def _geometry_offset(edge, lane_pos_m: float) -> float:
-    """The offset along an edge's node-to-node geometry of a position on its lane 0."""
-    from sumolib import geomhelper
+def split_positions(targets: Mapping[str, list[float]], found: Found, net) -> dict[str, list]:
+    """netconvert's cut positions for the targets: their positions along the edge's lanes
+    (netconvert cuts along the lanes as they are); a target past the edge's geometry (a
+    junction that pulls the lanes beyond its node) is left uncut."""
+    x0, out = _starts(found), {}
+    for e, xs in targets.items():
+        top = _geometry_length(net.getEdge(e)) - MIN_SPLIT_M
+        pos = [g for g in sorted({round(x - x0[e], 4) for x in xs}) if MIN_SPLIT_M < g < top]
+        if pos:
+            out[e] = pos
+    return out
 
-    lane = edge.getLane(0)
-    shape = lane.getShape()
-    along = lane_pos_m * geomhelper.polyLength(shape) / lane.getLength()  # SUMO's length factor
-    point = geomhelper.positionAtShapeOffset(shape, along)
-    return geomhelper.polygonOffsetWithMinimumDistanceToPoint(point, _geometry(edge))
+
+def _starts(found: Found) -> dict[str, float]:
+    x0, x = {}, 0.0
+    for e in found.mainline:
+        x0[e] = x
+        x += found.lengths[e]
+    return x0
 
 
 def _geometry(edge) -> list[tuple[float, float]]:
@@ -355,44 +404,46 @@ def _add_static_ban(edg: Path, site: Site) -> None:
     tree.write(edg, encoding="utf-8", xml_declaration=True)
 
 
-def derive(net_file: Path, hints: Hints, name: str, wp_to_mp_m: float, out_dir: Path) -> Site:
-    """Derive the site's network from the user's into ``out_dir`` and return its Site."""
+def derive(
+    net_file: Path, hints: Hints, name: str, wp_to_mp_m: float | None, out_dir: Path
+) -> Site:
+    """Derive the site's network from the user's into ``out_dir`` and return its Site: the
+    found edges only (the rest of a city's network is not simulated), joined, cut into
+    sections, with the static ban."""
     where = str(net_file)
-    find(read_net(net_file), hints, where)  # refuse early, on the user's own edge ids
+    user = find(read_net(net_file), hints, where)  # on the user's own edge ids
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        plain = _plain(net_file, Path(tmp) / JOINED, join=True)
-        joined = _build(plain, Path(tmp) / f"{JOINED}.net.xml")
-        found = find(read_net(joined), _joined_hints(hints, net_file, joined), where)
-        rough = site_of(found, name, wp_to_mp_m)
-        files = _plain(joined, Path(tmp) / SPLIT)
-        _add_splits(files, split_positions(rough, found, read_net(joined)))
-        split = _build(files, Path(tmp) / f"{SPLIT}.net.xml")
-        found = find(read_net(split), Hints(), where)
-        sectioned = site_of(found, name, wp_to_mp_m, net_file=split)
-        files = _plain(split, Path(tmp) / FINAL)
+        keep = (*user.mainline, *user.ramp)
+        joined = _build(_plain(net_file, Path(tmp) / JOINED, keep=keep), Path(tmp) / "j.net.xml")
+        found = find(read_net(joined), Hints(), where)  # cropped to the site: one merge
+        sectioned = _sectioned(joined, found, Path(tmp), site_of(found, name, wp_to_mp_m))
+        _check_cuts(sectioned, where)
+        files = _plain(sectioned.net_file, Path(tmp) / FINAL)
         _add_static_ban(files["edg"], sectioned)
         final = _build(files, out_dir / f"{FINAL}.net.xml")
     return site_of(find(read_net(final), Hints(), where), name, wp_to_mp_m, net_file=final)
 
 
-def _joined_hints(hints: Hints, before: Path, after: Path) -> Hints:
-    """Joining keeps a merge unique in networks without hints; with hints, the joined edges
-    keep the id of their first part, so a hint on a later part is mapped to it."""
-    if hints == Hints():
-        return hints
-    ids = {e.getID() for e in read_net(after).getEdges()}
+def _sectioned(joined: Path, found: Found, tmp: Path, rough: Site) -> Site:
+    """The joined network cut into sections (the static ban still to come)."""
+    files = _plain(joined, tmp / SPLIT)
+    _add_splits(files, split_positions(cut_targets(rough, found), found, read_net(joined)))
+    split = _build(files, tmp / f"{SPLIT}.net.xml")
+    return site_of(find(read_net(split), Hints(), rough.name), rough.name, None, split)
 
-    def mapped(edge_id: str | None) -> str | None:
-        if edge_id is None or edge_id in ids:
-            return edge_id
-        return None  # joined into another edge: no longer needed to choose
 
-    return Hints(
-        mapped(hints.ramp_edge),
-        mapped(hints.merge_point),
-        tuple(e for e in hints.mainline_edges if e in ids),
-    )
+def _check_cuts(site: Site, where: str) -> None:
+    """EM and the static ban's start must be section boundaries (the bans end there)."""
+    starts = [s.x0 for s in site.sections]
+    for what, x in (("EM", site.em_x), ("the static ban's start", site.static_ban_start_x)):
+        miss = min(abs(x0 - x) for x0 in starts)
+        if miss > CUT_TOLERANCE_M:
+            raise SiteError(
+                f"{where}: the derived sections miss {what} (x = {x:.1f} m) by {miss:.2f} m: "
+                "the junctions of this network move netconvert's cuts; give the mainline "
+                "nodes there straighter joins (or report the network)"
+            )
 
 
 def cache_dir() -> Path:
@@ -408,6 +459,7 @@ def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where
     scenario file), derived once and cached by the network's content, the hints and the
     package's version."""
     from comc_sumo.experiment import package_version
+    from comc_sumo.session import sumo_version
 
     unknown = sorted(set(table) - set(NET_KEYS))
     if unknown:
@@ -422,33 +474,33 @@ def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where
         given = scenario_dir / given
     net_file = given.resolve()
     hints = _hints(table, where)
-    name = str(table.get("name", net_file.name.removesuffix(".net.xml")))
-    wp = table.get("wp_to_mp_m", Site().wp_to_mp_m)
-    if not (isinstance(wp, int | float) and not isinstance(wp, bool) and 0 < wp < math.inf):
+    name = str(table.get("name", net_file.name.split(".")[0]))
+    wp = table.get("wp_to_mp_m")
+    if wp is not None and not (isinstance(wp, int | float) and not isinstance(wp, bool) and wp > 0):
         raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
     if not net_file.is_file():
         raise SiteError(f"{where}: site.net_file {net_file} does not exist")
-    key = hashlib.sha256(
-        net_file.read_bytes() + repr((hints, name, float(wp), package_version())).encode()
-    ).hexdigest()[:16]
+    made_with = (hints, DERIVE_FORMAT, package_version(), sumo_version())
+    key = hashlib.sha256(net_file.read_bytes() + repr(made_with).encode()).hexdigest()[:16]
     folder = cache_dir() / key
     final = folder / f"{FINAL}.net.xml"
     try:
         if not final.is_file():
-            _derive_into(folder, net_file, hints, name, float(wp))
-        return site_of(find(read_net(final), Hints(), where), name, float(wp), final)
+            _derive_into(folder, net_file, hints, name)
+        found = find(read_net(final), Hints(), where)
+        return site_of(found, name, None if wp is None else float(wp), final, key)
     except SiteError as exc:
         text = str(exc)
         raise SiteError(text if text.startswith(where) else f"{where}: {text}") from None
 
 
-def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str, wp: float) -> None:
+def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str) -> None:
     """Derive in a scratch folder beside the cache entry and rename it into place, so a
     half-written entry is never read (and two commands deriving at once both succeed)."""
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".deriving-"))
     try:
-        derive(net_file, hints, name, wp, tmp)
+        derive(net_file, hints, name, None, tmp)
         with contextlib.suppress(OSError):  # another command put the same entry there first
             tmp.replace(folder)
     finally:

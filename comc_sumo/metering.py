@@ -138,8 +138,7 @@ class AlineaSettings:
         if not where.is_study:
             raise ParameterError(
                 f'alinea.o_target_pct = "auto" is measured for the study\'s site only; site '
-                f"{where.name!r}: give the critical occupancy in % (measure it with "
-                "python -m comc_sumo.critical on a scenario of this site)"
+                f"{where.name!r}: give its critical occupancy in % in [alinea]"
             )
         return replace(self, o_target_pct=critical_occupancy(lanechange_duration_s)["o_crit_pct"])
 

@@ -22,6 +22,9 @@ S_PER_H = 3600.0
 CAV_LENGTH_M = 4.37  # L
 CAV_MIN_GAP_M = 1.5  # W99 CC0 (SUMO's minGap)
 CAV_CC1_S = 0.9  # W99 CC1
+# The platoon's launch from the WP uses this share of a_max; the rest is headroom for the
+# controller's position feedback. The site's WP rule and the controller read it from here.
+LAUNCH_ACCEL_FRACTION = 0.8
 
 
 def kmh_to_mps(v_kmh: float) -> float:

@@ -308,37 +308,32 @@ def plot_meter(log: pd.DataFrame, title: str, path: Path) -> Path:
     return path
 
 
-def plot_site(
-    lanes: list[tuple[str, list[tuple[float, float]]]],
-    marks: dict[str, float],
-    section_x: list[float],
-    title: str,
-    path: Path,
-) -> Path:
-    """The network of a site, lane by lane, with its points (WP, MP, EM, SC, detectors)
-    marked on the mainline coordinate and its section boundaries as ticks. The y scale is
-    stretched: a freeway is long and flat."""
-    fig, ax = _figure(figsize=(11.0, 3.6), dpi=110)
-    ax.plot(section_x, [0.0] * len(section_x), "|", color="tab:blue", ms=6, label="sections")
-    for lane_id, shape in lanes:
+def plot_site(drawn: dict, title: str, path: Path) -> Path:
+    """The network of a site, lane by lane (the ramp in orange), with its named points and
+    its section starts, in the network's own coordinates (``site.drawing``). A long, flat
+    site is drawn with its height stretched; a compact one at true scale."""
+    fig, ax = _figure(figsize=(11.0, 4.0), dpi=110)
+    for lane_id, shape in drawn["lanes"]:
         xs, ys = zip(*shape, strict=True)
-        ramp = lane_id.startswith("ramp")
+        ramp = lane_id in drawn["ramp_lanes"]
         ax.plot(xs, ys, color="tab:orange" if ramp else "0.35", lw=1.2)
-    for k, (name, x) in enumerate(sorted(marks.items(), key=lambda kv: kv[1])):
-        ax.axvline(x, color="tab:green" if name in ("MP", "EM") else "0.6", lw=0.8, ls="--")
+    sx, sy = zip(*drawn["sections"], strict=True)
+    ax.plot(sx, sy, "|", color="tab:blue", ms=7, label="section starts")
+    for k, (name, (x, y)) in enumerate(sorted(drawn["marks"].items(), key=lambda kv: kv[1])):
+        ax.plot([x], [y], "o", color="tab:green" if name in ("MP", "EM") else "tab:red", ms=4)
         ax.annotate(
-            f"{name}\n{x:.0f} m",
-            (x, 1.0 - 0.16 * (k % 3)),
-            xycoords=("data", "axes fraction"),
-            xytext=(3, -3),
-            textcoords="offset points",
-            va="top",
-            fontsize=7,
+            name, (x, y), xytext=(3, 8 + 9 * (k % 2)), textcoords="offset points", fontsize=7
         )
-    ax.set_xlabel("x [m] along the mainline")
+    width = max(sx) - min(sx)
+    height = max(y for _, shape in drawn["lanes"] for _, y in shape) - min(
+        y for _, shape in drawn["lanes"] for _, y in shape
+    )
+    if height > width / 8:
+        ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m] (network coordinates)")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="lower left", fontsize=7)
     ax.set_title(title, fontsize=10)
+    ax.legend(loc="lower right", fontsize=7)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)

@@ -39,7 +39,7 @@ from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.params import KMH_PER_MPS, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
-from comc_sumo.plan import PlanResult, solve_plan
+from comc_sumo.plan import Plan, PlanResult, solve_plan
 from comc_sumo.site import STUDY, Site, check_geometry, check_holds, site_from_table
 from comc_sumo.vehicles import HUMAN_DEFAULT, VehicleType
 
@@ -327,6 +327,8 @@ def _check_site_holds(scenario: Scenario) -> None:
         plan = scenario.plan()
     except ComcError:
         return  # an infeasible plan is refused where it is used, with its own message
+    if not isinstance(plan, Plan):
+        return  # no plan for this demand: nothing of the plan's to hold (base still runs)
     vehicle, params = scenario.vehicle, scenario.params
     stop_m = (params.v_r_kmh / KMH_PER_MPS) ** 2 / (2 * vehicle.decel_mps2)
     try:

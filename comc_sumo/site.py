@@ -23,7 +23,6 @@ merging area 0 = acceleration lane, 1 = outer, 2 = inner.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import itertools
 import math
 import subprocess
@@ -34,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from comc_sumo.errors import ScenarioError
-from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS, is_number
+from comc_sumo.params import DEFAULT_PARAMS, KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, is_number
 from comc_sumo.paths import NETWORK_DIR
 
 SECTION_M = 100.0
@@ -46,6 +45,14 @@ RAMP_EDGE = "ramp"
 METER_EDGE = "ramp_meter"
 METER_TLS = "meter"
 STUDY_NAME = "study"
+
+
+def wp_rule_m(v_o_kmh: float, a_max_mps2: float = DEFAULT_PARAMS.a_max_mps2) -> float:
+    """The WP's distance before MP: from rest, room to reach any v_C < v_O at the launch's
+    share of a_max, rounded up to 10 m. At 120 km/h and 0.8 x 2.75 m/s^2: 252 m -> 260 m (the
+    six study plans need at most 175 m, for 100 km/h)."""
+    v = v_o_kmh / KMH_PER_MPS
+    return math.ceil(v * v / (2 * LAUNCH_ACCEL_FRACTION * a_max_mps2) / 10.0) * 10.0
 
 
 class SiteError(ScenarioError):
@@ -97,13 +104,10 @@ class Site:
     downstream_m: float = 500.0
     ramp_m: float = 700.0
     lanes: int = 2  # mainline lanes L, upstream and downstream of the merging area
-    # The Waiting Position (CoMC): ramp vehicles stop here, 260 m before MP (ramp position
-    # 440 m). From rest, 260 m bring a platoon vehicle to any v_C < v_O = 120 km/h at MP at
-    # 0.8 a_max (2.2 m/s^2 needs 252 m for 119.9 km/h; the six plans need at most 175 m for
-    # 100 km/h), the rest of a_max is headroom for the controller's feedback. Behind it, the
-    # 440 m of ramp hold the n_max = 20 queue (20 x 5.87 m = 117 m) and the 51 m a 60 km/h
-    # vehicle needs to stop at b = 2.75 m/s^2, with room to spare.
-    wp_to_mp_m: float = 260.0
+    # The Waiting Position (CoMC): ramp vehicles stop this far before MP, by the WP rule
+    # (``wp_rule_m``): 260 m at v_O = 120 km/h (ramp position 440 m). Behind it, the 440 m of
+    # ramp hold the n_max = 20 queue (20 x 5.87 m = 117 m) and the stop, with room to spare.
+    wp_to_mp_m: float = wp_rule_m(DEFAULT_PARAMS.v_o_kmh)
     d_prime_m: float = DEFAULT_PARAMS.d_prime_m  # MP to EM (spec Table 2)
     mainline_kmh: float = DEFAULT_PARAMS.v_o_kmh  # speed limit = the plan's v_O
     ramp_kmh: float = DEFAULT_PARAMS.v_r_kmh  # ramp speed limit = the ramp arrival speed v_r
@@ -124,6 +128,7 @@ class Site:
     ramp_edge: str = RAMP_EDGE
     given_sections: tuple[Section, ...] = ()
     net_file: Path | None = None
+    source_digest: str = ""  # the user's network, hints and derivation, for the identity
 
     # -- points on the mainline coordinate -------------------------------------------------
     @cached_property
@@ -274,8 +279,8 @@ class Site:
         """What defines the site for a run's identity: its fields, with a derived network
         by its content (not by where it is cached)."""
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        if self.net_file is not None:
-            fields["net_file"] = hashlib.sha256(self.net_file.read_bytes()).hexdigest()[:16]
+        if self.net_file is not None:  # not where it is cached, but what it was made from
+            fields["net_file"] = self.source_digest
         return fields
 
     def describe(self) -> dict[str, float | str]:
@@ -552,6 +557,12 @@ def site_lines(site: Site, d_m: float | None = None) -> list[str]:
     if d_m is not None:
         sc = site.mp_x - d_m
         lines.append(f"  plan: SC x = {sc:.0f} m (d = {d_m:.0f} m): the ban spans SC .. EM")
+    if site.net_file is not None:
+        lines.append(
+            f"  found in your network: ramp edge {site.ramp_edge!r}, mainline "
+            f"{site.sections[0].edge_id!r} .. {site.sections[-1].edge_id!r}; derived network "
+            f"{site.net_file}"
+        )
     lines += [
         f"  detectors: entry x = {site.main_entry_x:g} m and ramp {site.ramp_entry_pos_m:g} m, "
         f"exit x = {site.exit_x:g} m, control counts x = {site.control_x:g} m and ramp "
@@ -575,14 +586,32 @@ def site_marks(site: Site, d_m: float | None = None) -> dict[str, float]:
     return marks
 
 
-def lane_shapes(net_file: Path) -> list[tuple[str, list[tuple[float, float]]]]:
-    """Every lane of a SUMO network with its shape (x, y), for drawing."""
+def drawing(site: Site, net_file: Path, marks_x: dict[str, float]) -> dict:
+    """What the site's figure draws, in the network's own coordinates: every lane's shape
+    (the ramp's apart), the named points and the section starts, each placed on its lane
+    (the WP on the ramp, the rest on the outer mainline lane)."""
     import sumolib  # only the drawing needs it
+    from sumolib.geomhelper import polyLength, positionAtShapeOffset
 
     net = sumolib.net.readNet(str(net_file))
-    return [
-        (lane.getID(), list(lane.getShape())) for edge in net.getEdges() for lane in edge.getLanes()
-    ]
+
+    def at(lane, pos_m: float) -> tuple[float, float]:
+        shape = lane.getShape()
+        return positionAtShapeOffset(shape, pos_m * polyLength(shape) / lane.getLength())
+
+    def on_main(x: float) -> tuple[float, float]:
+        sec = site.section_at(x)
+        return at(net.getEdge(sec.edge_id).getLane(sec.outer_lane), x - sec.x0)
+
+    ramp = net.getEdge(site.ramp_edge).getLane(0)
+    points = {k: at(ramp, site.wp_pos_m) if k == "WP" else on_main(x) for k, x in marks_x.items()}
+    lanes = [(ln.getID(), list(ln.getShape())) for e in net.getEdges() for ln in e.getLanes()]
+    return {
+        "lanes": lanes,
+        "ramp_lanes": {site.ramp_lane},
+        "marks": points,
+        "sections": [on_main(s.x0) for s in site.sections],
+    }
 
 
 def build_parser():
@@ -616,10 +645,9 @@ def _show(scenario_name: str, png: Path | None) -> int:
     png = png or DEFAULT_OUT / f"site_{scenario.name}.png"
     with tempfile.TemporaryDirectory() as tmp:
         net = where.shipped_net() or build_network(where, Path(tmp))
-        shapes = lane_shapes(net)
+        drawn = drawing(where, net, site_marks(where, d_m))
     title = f"{scenario.name}: site {where.name!r}"
-    cuts = where.cut_points()
-    print(f"wrote {plot_site(shapes, site_marks(where, d_m), cuts, title, png)}")
+    print(f"wrote {plot_site(drawn, title, png)}")
     return 0
 
 

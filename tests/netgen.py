@@ -21,11 +21,13 @@ def on_ramp_net(
     second_merge_at_m: float | None = None,
     kmh: float = 120.0,
     name: str = "user",
+    ramp_offset_m: float | None = None,
 ) -> Path:
     """A mainline of ``lanes`` lanes in edges ``A0, A1, ...`` (lengths ``up_edges_m``), the
     merging area ``M`` with a parallel acceleration lane, ``D`` downstream, and the ramp
     ``R`` (straight, or a quarter-circle arc of the same length when ``curved``). With
-    ``second_merge_at_m``: ``D`` holds a second on-ramp ``R2`` that far downstream."""
+    ``second_merge_at_m``: ``D`` holds a second on-ramp ``R2`` that far downstream. A
+    straight ramp starts ``ramp_offset_m`` to the side (default: joining at 1.4 degrees)."""
     mp = sum(up_edges_m)
     xs = [0.0]
     for length in up_edges_m:
@@ -80,16 +82,17 @@ def on_ramp_net(
         cons += [
             f'<connection from="M" to="D" fromLane="{k + 1}" toLane="{k}"/>' for k in range(lanes)
         ]
-    nodes.append(_ramp_start(mp, ramp_m, curved))
+    offset = 0.024 * ramp_m if ramp_offset_m is None else ramp_offset_m  # 1.4 degrees
+    nodes.append(_ramp_start(mp, ramp_m, curved, offset))
     edges.append(_ramp_edge(mp, ramp_m, curved, n_mp))
     return _netconvert(folder, name, nodes, edges, cons)
 
 
-def _ramp_start(mp: float, ramp_m: float, curved: bool) -> str:
+def _ramp_start(mp: float, ramp_m: float, curved: bool, offset_m: float) -> str:
     if curved:  # a quarter circle of radius r has length pi r / 2
         r = 2 * ramp_m / math.pi
         return f'<node id="rs" x="{mp - r:.2f}" y="{-r:.2f}"/>'
-    return f'<node id="rs" x="{mp - ramp_m:.2f}" y="-12"/>'
+    return f'<node id="rs" x="{mp - ramp_m:.2f}" y="{-offset_m:.2f}"/>'
 
 
 def _ramp_edge(mp: float, ramp_m: float, curved: bool, to: str) -> str:

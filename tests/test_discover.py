@@ -38,21 +38,15 @@ def test_a_straight_or_curved_ramp_is_found_with_its_lengths(tmp_path, curved):
     )
     assert found.lanes == 2 and found.mainline_kmh == 120.0 and found.ramp_kmh == 60.0
     s = derive(net, Hints(), "mine", 260.0, tmp_path / "derived")
-    # x runs along SUMO's lanes: the merge junction takes a few metres off the node distances
-    assert s.mp_x == pytest.approx(1500.0, abs=10.0)
-    assert s.merge_area_m == pytest.approx(300.0, abs=10.0)
-    assert s.ramp_m == pytest.approx(500.0, abs=10.0)  # the arc is as long as the straight ramp
-    # sections of about 100 m, with boundaries at MP and the lane's end, and within a few
-    # metres of EM and the ban's start (netconvert's cuts move with its length factors)
-    assert max(x.length_m for x in s.sections) <= 110.0
+    # x runs along SUMO's lanes; a ramp that joins at a shallow angle leaves them as drawn
+    assert s.mp_x == pytest.approx(1500.0, abs=0.5)
+    assert s.merge_area_m == pytest.approx(300.0, abs=0.5)
+    assert s.ramp_m == pytest.approx(500.0, abs=0.5)  # the arc is as long as the straight ramp
+    # sections of at most 100 m, with boundaries at MP, the lane's end, EM and the ban's start
+    assert max(x.length_m for x in s.sections) <= 100.0 + 1e-6
     xs = [x.x0 for x in s.sections]
-    for point, tol in (
-        (s.mp_x, 0.01),
-        (s.merge_end_x, 0.01),
-        (s.em_x, 5),
-        (s.static_ban_start_x, 5),
-    ):
-        assert min(abs(x - point) for x in xs) < tol, point
+    for point in (s.mp_x, s.merge_end_x, s.em_x, s.static_ban_start_x):
+        assert min(abs(x - point) for x in xs) < 0.01, point
     assert [x.is_merge_area for x in s.sections].count(True) == 3
     # the static ban sits on the inner lane of the sections from MP - 200 m to EM
     banned = {
@@ -62,6 +56,22 @@ def test_a_straight_or_curved_ramp_is_found_with_its_lengths(tmp_path, curved):
     }
     assert banned == {x.lane_id(x.inner_lane) for x in s.static_ban_sections()}
     assert (tmp_path / "user.net.xml").read_bytes() == net.read_bytes()  # never changed
+
+
+def test_a_junction_that_moves_the_cuts_is_refused_in_one_line(tmp_path):
+    """A ramp meeting the mainline at 4.6 degrees pulls the merge junction 76 m upstream of
+    its node; netconvert's cuts then miss EM, and the site is refused rather than banned on
+    the wrong sections."""
+    net = on_ramp_net(tmp_path, ramp_offset_m=40.0)
+    with pytest.raises(ScenarioError, match="the derived sections miss EM") as err:
+        derive(net, Hints(), "steep", None, tmp_path / "d")
+    assert "\n" not in str(err.value)
+
+
+def test_the_wp_follows_the_rule_at_the_network_s_speed(tmp_path):
+    on_ramp_net(tmp_path, kmh=100.0)
+    s = load_scenario(scenario(tmp_path, tmp_path / "user.net.xml", q_m=2000, q_r=300))
+    assert s.site.wp_to_mp_m == 180.0  # (100 / 3.6)^2 / (2 x 0.8 x 2.75) = 175 m, up to 10 m
 
 
 def test_three_lanes_are_found_and_split(tmp_path):

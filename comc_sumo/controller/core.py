@@ -39,7 +39,7 @@ from comc_sumo.controller.state import (
 )
 from comc_sumo.controller.strategy import DEFAULT_STRATEGY, Strategy, strategy_named
 from comc_sumo.errors import ParameterError
-from comc_sumo.params import KMH_PER_MPS, ModelParams
+from comc_sumo.params import KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, ModelParams
 from comc_sumo.plan import Plan
 from comc_sumo.site import STUDY, Site
 from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
@@ -52,7 +52,7 @@ class ControllerConfig:
     """Choices of the controller that the plan does not fix (``docs/design.md``: why)."""
 
     site: Site = STUDY  # geometry, WP and sections (comc_sumo.site)
-    launch_accel_fraction: float = 0.8  # of a_max: headroom for the position feedback
+    launch_accel_fraction: float = LAUNCH_ACCEL_FRACTION  # of a_max (params.py: why)
     speed_change_rate_mps2: float = 1.5  # F's comfortable deceleration to v_C
     tracking_tau_s: float = 2.0  # time constant of the position feedback
     lc_assertive: float = 1.3  # members take the last slot, exactly h_C ahead of F
