@@ -19,8 +19,10 @@ onto the lanes that need it. ``docs/sites.md`` has the rules.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import gzip
 import hashlib
+import json
 import os
 import shutil
 import tempfile
@@ -47,6 +49,7 @@ MIN_SPLIT_M = 1.0  # no section shorter than this: a boundary that close to a no
 CUT_TOLERANCE_M = 0.05  # a derived boundary this close to its target is at it
 DERIVE_FORMAT = 2  # bump when the derivation changes: cached networks of another are redone
 JOINED, SPLIT, FINAL = "joined", "split", "site"
+ENTRY_FILE = "entry.json"  # a cache entry's record of its network's digest
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,7 @@ class Found:
     lanes_of: Mapping[str, int]
     mainline_kmh: float
     ramp_kmh: float
+    note: str = ""  # where a walk stopped at an edge of another kind
 
     def length(self, edges: Sequence[str]) -> float:
         return sum(self.lengths[e] for e in edges)
@@ -141,6 +145,7 @@ def _ramp_chain(ramp) -> list[str]:
 
 def find(net, hints: Hints, where: str) -> Found:
     """The on-ramp of a network (see the module docstring), or a one-line error."""
+    _check_hints(net, hints, where)
     merges = _merges(net, hints)
     if not merges:
         hinted = " matching the hints" if hints != Hints() else ""
@@ -167,15 +172,19 @@ def find(net, hints: Hints, where: str) -> Found:
     merge = [first_merge, *_walk(first_merge, _out_of, _kind(lanes + 1, speed))]
     down = _walk(merge[-1], _out_of, _kind(lanes, speed))
     if not down:
+        why = _stop_note(merge[-1], _out_of, lanes, speed, "merging area")
         raise SiteError(
-            f"{where}: the acceleration lane of {first_merge.getID()!r} does not end before "
-            "the network does: no mainline downstream of the merging area"
+            f"{where}: no mainline of {lanes} lanes at {speed * KMH_PER_MPS:.0f} km/h "
+            f"downstream of the merging area {first_merge.getID()!r}{why or ''}"
         )
     _check_lane_roles(main, merge, down[0], where)
     ramp_ids = _ramp_chain(ramp)
     edges = {e.getID(): e for e in (*up, *merge, *down)}
     edges.update({rid: net.getEdge(rid) for rid in ramp_ids})
+    note = _stop_note(up[0], _into, lanes, speed, "mainline upstream")
+    note += _stop_note(edges[ramp_ids[0]], _into, 1, ramp.getSpeed(), "ramp")
     return Found(
+        note=note,
         upstream=tuple(e.getID() for e in up),
         merge=tuple(e.getID() for e in merge),
         downstream=tuple(e.getID() for e in down),
@@ -185,6 +194,28 @@ def find(net, hints: Hints, where: str) -> Found:
         lanes_of={k: e.getLaneNumber() for k, e in edges.items()},
         mainline_kmh=_one_speed([*up, *merge, *down], "mainline", where),
         ramp_kmh=_one_speed([edges[r] for r in ramp_ids], "ramp", where),
+    )
+
+
+def _check_hints(net, hints: Hints, where: str) -> None:
+    named = [("ramp_edge", hints.ramp_edge), ("merge_point", hints.merge_point)]
+    named += [("mainline_edges", e) for e in hints.mainline_edges]
+    for key, edge_id in named:
+        if edge_id is not None and not net.hasEdge(edge_id):
+            raise SiteError(f"{where}: site.{key} {edge_id!r} is not an edge of the network")
+
+
+def _stop_note(edge, step, lanes: int, speed_mps: float, what: str) -> str:
+    """Why a walk ended at ``edge``: the next edge is of another kind (said in the errors
+    about lengths that follow), or nothing (the network ends, or the road branches)."""
+    nxt = list(step(edge))
+    if len(nxt) != 1 or _kind(lanes, speed_mps)(nxt[0]):
+        return ""
+    other = nxt[0]
+    kmh = other.getSpeed() * KMH_PER_MPS
+    return (
+        f"; the {what} found stops at {edge.getID()!r}: {other.getID()!r} next to it has "
+        f"{other.getLaneNumber()} lanes at {kmh:.0f} km/h"
     )
 
 
@@ -264,6 +295,7 @@ def site_of(
         given_sections=tuple(sections) if net_file is not None else (),
         net_file=net_file,
         source_digest=source_digest,
+        note=found.note,
     )
 
 
@@ -422,7 +454,8 @@ def derive(
         files = _plain(sectioned.net_file, Path(tmp) / FINAL)
         _add_static_ban(files["edg"], sectioned)
         final = _build(files, out_dir / f"{FINAL}.net.xml")
-    return site_of(find(read_net(final), Hints(), where), name, wp_to_mp_m, net_file=final)
+    site = site_of(find(read_net(final), Hints(), where), name, wp_to_mp_m, net_file=final)
+    return dataclasses.replace(site, note=user.note)  # the user's network says why
 
 
 def _sectioned(joined: Path, found: Found, tmp: Path, rough: Site) -> Site:
@@ -456,42 +489,79 @@ def cache_dir() -> Path:
 
 def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where: str) -> Site:
     """The Site of a scenario's ``[site] net_file = ...`` table (a path relative to the
-    scenario file), derived once and cached by the network's content, the hints and the
-    package's version."""
-    from comc_sumo.experiment import package_version
-    from comc_sumo.session import sumo_version
-
+    scenario file), derived once and cached by the network's content, the hints, the
+    derivation's format and the package and SUMO versions."""
     unknown = sorted(set(table) - set(NET_KEYS))
     if unknown:
         raise SiteError(
             f"{where}: [site] with net_file has no key {unknown[0]!r}; known: "
             f"{', '.join(NET_KEYS)} (the lengths come from the network)"
         )
-    given = Path(str(table["net_file"])).expanduser()
+    net_file = _net_path(table["net_file"], scenario_dir, where)
+    hints = _hints(table, where)
+    name = table.get("name", net_file.name.split(".")[0])
+    if not isinstance(name, str) or not name.strip():
+        raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
+    wp = table.get("wp_to_mp_m")
+    if wp is not None and not (isinstance(wp, int | float) and not isinstance(wp, bool) and wp > 0):
+        raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
+    key = _cache_key(net_file, hints)
+    folder = cache_dir() / key
+    final = folder / f"{FINAL}.net.xml"
+    try:
+        if not _entry_ok(folder):
+            shutil.rmtree(folder, ignore_errors=True)  # damaged or of an older layout: redo
+            _derive_into(folder, net_file, hints, name.strip())
+        found = find(read_net(final), Hints(), where)
+        site = site_of(found, name.strip(), None if wp is None else float(wp), final, key)
+        return dataclasses.replace(site, note=_entry(folder).get("note", ""))
+    except SiteError as exc:
+        text = str(exc)
+        raise SiteError(text if text.startswith(where) else f"{where}: {text}") from None
+
+
+def _net_path(value: object, scenario_dir: Path | None, where: str) -> Path:
+    if not isinstance(value, str) or not value.strip():
+        raise SiteError(f"{where}: site.net_file = {value!r} must be the path of a .net.xml file")
+    given = Path(value).expanduser()
     if not given.is_absolute():
         if scenario_dir is None:
             raise SiteError(f"{where}: site.net_file {given} must be an absolute path here")
         given = scenario_dir / given
     net_file = given.resolve()
-    hints = _hints(table, where)
-    name = str(table.get("name", net_file.name.split(".")[0]))
-    wp = table.get("wp_to_mp_m")
-    if wp is not None and not (isinstance(wp, int | float) and not isinstance(wp, bool) and wp > 0):
-        raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
     if not net_file.is_file():
-        raise SiteError(f"{where}: site.net_file {net_file} does not exist")
+        state = "is a folder" if net_file.is_dir() else "does not exist"
+        raise SiteError(f"{where}: site.net_file {net_file} {state}: give a .net.xml file")
+    return net_file
+
+
+def _cache_key(net_file: Path, hints: Hints) -> str:
+    from comc_sumo.experiment import package_version
+    from comc_sumo.session import sumo_version
+
     made_with = (hints, DERIVE_FORMAT, package_version(), sumo_version())
-    key = hashlib.sha256(net_file.read_bytes() + repr(made_with).encode()).hexdigest()[:16]
-    folder = cache_dir() / key
-    final = folder / f"{FINAL}.net.xml"
+    return hashlib.sha256(net_file.read_bytes() + repr(made_with).encode()).hexdigest()[:16]
+
+
+def _entry(folder: Path) -> dict:
     try:
-        if not final.is_file():
-            _derive_into(folder, net_file, hints, name)
-        found = find(read_net(final), Hints(), where)
-        return site_of(found, name, None if wp is None else float(wp), final, key)
-    except SiteError as exc:
-        text = str(exc)
-        raise SiteError(text if text.startswith(where) else f"{where}: {text}") from None
+        entry = json.loads((folder / ENTRY_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return entry if isinstance(entry, dict) else {}
+
+
+def _entry_ok(folder: Path) -> bool:
+    """A cache entry is used only if its network is the one it recorded (a damaged or
+    edited entry is derived again)."""
+    try:
+        return _entry(folder).get("sha256") == _sha256(folder / f"{FINAL}.net.xml")
+    except OSError:
+        return False
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str) -> None:
@@ -500,7 +570,9 @@ def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str) -> None:
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".deriving-"))
     try:
-        derive(net_file, hints, name, None, tmp)
+        note = derive(net_file, hints, name, None, tmp).note
+        entry = {"source": str(net_file), "sha256": _sha256(tmp / f"{FINAL}.net.xml"), "note": note}
+        (tmp / ENTRY_FILE).write_text(json.dumps(entry), encoding="utf-8")
         with contextlib.suppress(OSError):  # another command put the same entry there first
             tmp.replace(folder)
     finally:

@@ -244,7 +244,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         vehicle = VehicleType().replace(**_table(data, "vehicle", where))
     except ComcError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
-    params = _params(_table(data, "params", where), vehicle, where)
+    on_ramp = _site(data, where, source)
+    params = _params(_table(data, "params", where), vehicle, on_ramp, where)
 
     try:
         human = HUMAN_DEFAULT.replace(**_table(data, "human", where))
@@ -256,8 +257,6 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
 
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
-    on_ramp = _site(data, where, source)
-    params = _with_site_speeds(params, on_ramp)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
     except ComcError as exc:
@@ -284,13 +283,6 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     )
     _check_site_fits(scenario, data, where)
     return scenario
-
-
-def _with_site_speeds(params: ModelParams, on_ramp: Site) -> ModelParams:
-    """A network's own speed limits are the plan's v_O and v_r (one source of truth)."""
-    if (on_ramp.mainline_kmh, on_ramp.ramp_kmh) == (params.v_o_kmh, params.v_r_kmh):
-        return params
-    return params.replace(v_o_kmh=on_ramp.mainline_kmh, v_r_kmh=on_ramp.ramp_kmh)
 
 
 def _check_site_fits(scenario: Scenario, data: Mapping[str, Any], where: str) -> None:
@@ -367,23 +359,26 @@ def _lanechange_duration(data: Mapping[str, Any], where: str, fail) -> float | N
 
 # [params] that the site fixes (network, speed limits): changing one would leave the plan
 # and the simulation disagreeing, so it is refused
-_SITE_FIXED = {
-    "d_prime_m": "d' is the site's MP-to-EM distance",
-    "v_o_kmh": "v_O is the mainline speed limit of the network",
-    "v_r_kmh": "v_r is the ramp speed limit of the network",
+_SITE_FIXED = {  # parameter: (the site's attribute, why)
+    "d_prime_m": ("d_prime_m", "d' is the site's MP-to-EM distance"),
+    "v_o_kmh": ("mainline_kmh", "v_O is the mainline speed limit of the network"),
+    "v_r_kmh": ("ramp_kmh", "v_r is the ramp speed limit of the network"),
 }
 # [params] that are the vehicle's: set in [vehicle], from where they reach the plan too
 _FROM_VEHICLE = {"cc0_m": "min_gap_m", "cc1_s": "cc1_s", "length_m": "length_m"}
 
 
-def _params(overrides: Mapping[str, Any], vehicle: VehicleType, where: str) -> ModelParams:
-    """The model parameters: Table 2 defaults, the file's overrides, the vehicle's CC0/CC1/L."""
-    default = ModelParams()
-    for key, why in _SITE_FIXED.items():
-        if key in overrides and overrides[key] != getattr(default, key):
+def _params(
+    overrides: Mapping[str, Any], vehicle: VehicleType, on_ramp: Site, where: str
+) -> ModelParams:
+    """The model parameters: Table 2 defaults, the file's overrides, the vehicle's CC0/CC1/L,
+    and the site's d', v_O and v_r (a network's own speed limits are the plan's)."""
+    from_site = {key: getattr(on_ramp, attr) for key, (attr, _) in _SITE_FIXED.items()}
+    for key, (_, why) in _SITE_FIXED.items():
+        if key in overrides and overrides[key] != from_site[key]:
             raise ScenarioError(
                 f"{where}: params.{key} = {overrides[key]!r} cannot be changed: {why} "
-                f"({getattr(default, key)}); remove it from [params]"
+                f"({from_site[key]:g}); remove it from [params]"
             )
     for key, vkey in _FROM_VEHICLE.items():
         if key in overrides:
@@ -392,8 +387,9 @@ def _params(overrides: Mapping[str, Any], vehicle: VehicleType, where: str) -> M
                 "plan and the simulated vehicle keep one value"
             )
     from_vehicle = {k: getattr(vehicle, v) for k, v in _FROM_VEHICLE.items()}
+    rest = {k: v for k, v in overrides.items() if k not in from_site}
     try:
-        return default.replace(**overrides, **from_vehicle)
+        return ModelParams().replace(**rest, **from_vehicle, **from_site)
     except ComcError as exc:
         raise ScenarioError(f"{where}: params.{exc}") from None
 

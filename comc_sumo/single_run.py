@@ -42,7 +42,9 @@ def _network(where: site.Site, metered: bool, folder: Path) -> Path:
         built = site.build_network(where, folder, metered=metered, stem="site.build")
         return built.replace(folder / layout.NET_FILE)
     if not shipped.is_file():
-        raise ComcError(f"network {shipped} is missing: rebuild it with python -m comc_sumo.site")
+        raise ComcError(
+            f"network {shipped} is missing: rebuild it with python -m comc_sumo.site --rebuild"
+        )
     return shutil.copyfile(shipped, folder / layout.NET_FILE)
 
 

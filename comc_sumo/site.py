@@ -129,6 +129,7 @@ class Site:
     given_sections: tuple[Section, ...] = ()
     net_file: Path | None = None
     source_digest: str = ""  # the user's network, hints and derivation, for the identity
+    note: str = ""  # where a found site's search stopped short, for the errors that follow
 
     # -- points on the mainline coordinate -------------------------------------------------
     @cached_property
@@ -279,6 +280,7 @@ class Site:
         """What defines the site for a run's identity: its fields, with a derived network
         by its content (not by where it is cached)."""
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        del fields["note"]  # words for errors, not the site
         if self.net_file is not None:  # not where it is cached, but what it was made from
             fields["net_file"] = self.source_digest
         return fields
@@ -305,7 +307,7 @@ def site_from_table(table: Mapping[str, Any], where: str) -> Site:
     values = dict(table)
     name = values.pop("name", "custom")
     lanes = values.pop("lanes", 2)
-    if lanes not in LANES or isinstance(lanes, bool):
+    if type(lanes) is not int or lanes not in LANES:
         raise SiteError(
             f"{where}: site.lanes = {lanes!r}: give a mainline of {LANES[0]} to {LANES[-1]} lanes"
         )
@@ -325,27 +327,43 @@ def check_geometry(site: Site, where: str) -> None:
     need_up = site.cell_from_x + SECTION_M  # the entry and control loops and a first cell
     if site.upstream_m < need_up:
         raise SiteError(
-            f"{where}: site.upstream_m = {site.upstream_m:g} is too short: the measurement "
+            f"{where}: {_given(site, 'upstream_m')} is too short: the measurement "
             f"needs {need_up:g} m upstream of MP (loops at {site.main_entry_x:g} and "
             f"{site.control_x:g} m); give more"
         )
     if site.merge_area_m < MIN_MERGE_AREA_M:
         raise SiteError(
-            f"{where}: site.merge_area_m = {site.merge_area_m:g}: an acceleration lane shorter "
+            f"{where}: {_given(site, 'merge_area_m')}: an acceleration lane shorter "
             f"than {MIN_MERGE_AREA_M:g} m leaves no room to merge"
         )
     if site.em_x > site.exit_x:
         need = site.d_prime_m - site.merge_area_m + site.exit_offset_m
         raise SiteError(
-            f"{where}: site.downstream_m = {site.downstream_m:g} ends before EM (d' = "
+            f"{where}: {_given(site, 'downstream_m')} ends before EM (d' = "
             f"{site.d_prime_m:g} m after MP) and the exit loop {site.exit_offset_m:g} m before "
             f"the end: give at least {need:g} m"
         )
     if site.wp_to_mp_m >= site.ramp_m:
         raise SiteError(
-            f"{where}: site.wp_to_mp_m = {site.wp_to_mp_m:g} puts the WP before the ramp's "
-            f"start (ramp {site.ramp_m:g} m)"
+            f"{where}: {_given(site, 'wp_to_mp_m')} puts the WP before the ramp's "
+            f"start (ramp {site.ramp_m:g} m){site.note}"
         )
+
+
+_FOUND_AS = {  # how a found site's figure is named: the user sets the network, not the key
+    "upstream_m": "the network's mainline upstream of MP",
+    "merge_area_m": "the network's acceleration lane",
+    "downstream_m": "the network's mainline downstream of the merging area",
+    "wp_to_mp_m": "the WP (by the rule at the network's v_O)",
+}
+
+
+def _given(site: Site, key: str) -> str:
+    """``site.key = value`` for a site of lengths; the network's figure for a found site."""
+    value = getattr(site, key)
+    if site.net_file is None:
+        return f"site.{key} = {value:g}"
+    return f"{_FOUND_AS[key]} ({value:.0f} m)"
 
 
 def check_holds(
@@ -364,12 +382,13 @@ def check_holds(
         raise SiteError(
             f"site {site.name!r}: ramp {site.ramp_m:g} m: the WP needs {site.wp_to_mp_m:g} m "
             f"plus {queue_m:.0f} m of queue and {stop_m:.0f} m to stop behind it; give a ramp "
-            f"of at least {site.wp_to_mp_m + behind_m:.0f} m"
+            f"of at least {math.ceil(site.wp_to_mp_m + behind_m):.0f} m{site.note}"
         )
     if d_m + site.main_entry_x > site.mp_x:
         raise SiteError(
             f"site {site.name!r}: the mainline upstream of MP ({site.upstream_m:g} m) is "
-            f"shorter than the plan's d = {d_m:.0f} m plus the {site.main_entry_x:g} m entry"
+            f"shorter than the plan's d = {d_m:.0f} m plus the {site.main_entry_x:g} m entry: "
+            f"it needs {math.ceil(d_m + site.main_entry_x):.0f} m{site.note}"
         )
 
 
@@ -620,14 +639,27 @@ def build_parser():
 
     p = OneLineParser(
         prog="python -m comc_sumo.site",
-        description="Without --scenario: rebuild networks/ (the study's site). With it: print "
-        "the site a scenario runs on and draw its network with the points marked.",
+        description="Print the site a scenario runs on and draw its network with the points "
+        "marked (--scenario), or rebuild the shipped networks/ of the study's site (--rebuild).",
     )
-    p.add_argument("--scenario", help="a scenario name or .toml file")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--scenario", help="a scenario name or .toml file")
+    what.add_argument(
+        "--rebuild", action="store_true", help="rewrite networks/ with the pinned netconvert"
+    )
     p.add_argument(
         "--png", type=Path, help=f"the drawing (default {DEFAULT_OUT}/site_<scenario>.png)"
     )
     return p
+
+
+def _png_path(png: Path | None) -> Path | None:
+    """A --png that names a PNG file (not a folder, not another format)."""
+    from comc_sumo.cli import UsageError
+
+    if png is not None and (png.is_dir() or png.suffix.lower() != ".png"):
+        raise UsageError(f"--png {png}: give the path of a .png file")
+    return png
 
 
 def _show(scenario_name: str, png: Path | None) -> int:
@@ -654,12 +686,14 @@ def _show(scenario_name: str, png: Path | None) -> int:
 def main(argv=None) -> int:
     """``python -m comc_sumo.site``: rebuild ``networks/`` with the pinned netconvert; with
     ``--scenario``, show the site a scenario runs on."""
-    from comc_sumo.cli import run_main
+    from comc_sumo.cli import UsageError, run_main
 
     def _main(args_in) -> int:
         args = build_parser().parse_args(args_in)
         if args.scenario:
-            return _show(args.scenario, args.png)
+            return _show(args.scenario, _png_path(args.png))
+        if args.png is not None:
+            raise UsageError("--png draws a scenario's site: give --scenario too")
         net, metered = build_network(STUDY), build_network(STUDY, metered=True)
         print(f"wrote {net} ({len(STUDY.sections)} mainline sections + ramp) and {metered} "
               f"(the ramp meter's variant) with {netconvert_binary()}")  # fmt: skip

@@ -22,6 +22,7 @@ def on_ramp_net(
     kmh: float = 120.0,
     name: str = "user",
     ramp_offset_m: float | None = None,
+    first_edge_kmh: float | None = None,
 ) -> Path:
     """A mainline of ``lanes`` lanes in edges ``A0, A1, ...`` (lengths ``up_edges_m``), the
     merging area ``M`` with a parallel acceleration lane, ``D`` downstream, and the ramp
@@ -36,8 +37,10 @@ def on_ramp_net(
     n_mp, end_merge = f"n{len(up_edges_m)}", mp + merge_m
     nodes += [f'<node id="me" x="{end_merge:.2f}" y="0"/>']
     v = kmh / 3.6
+    first_v = v if first_edge_kmh is None else first_edge_kmh / 3.6
     edges = [
-        f'<edge id="A{i}" from="n{i}" to="n{i + 1}" numLanes="{lanes}" speed="{v:.4f}"/>'
+        f'<edge id="A{i}" from="n{i}" to="n{i + 1}" numLanes="{lanes}" '
+        f'speed="{first_v if i == 0 else v:.4f}"/>'
         for i in range(len(up_edges_m))
     ]
     edges.append(f'<edge id="M" from="{n_mp}" to="me" numLanes="{lanes + 1}" speed="{v:.4f}"/>')

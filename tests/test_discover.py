@@ -106,7 +106,8 @@ def test_a_scenario_runs_on_a_found_site_and_the_speed_limit_is_v_o(tmp_path):
         ({"ramp_m": 350.0}, "", "of queue and 31 m to stop behind it"),
         ({"up_edges_m": (500.0, 400.0)}, "", "shorter than the plan's d = 1139 m"),
         ({"lanes": 5}, "", "the mainline has 5 lanes; the project handles 2 to 4"),
-        ({}, 'ramp_edge = "nope"', "no on-ramp found matching the hints"),
+        ({}, 'ramp_edge = "nope"', "site.ramp_edge 'nope' is not an edge of the network"),
+        ({}, 'merge_point = "D"', "no on-ramp found matching the hints"),
         ({}, "lanes = 3", "has no key 'lanes'"),
     ],
 )
@@ -153,3 +154,37 @@ def test_a_bad_site_stops_the_run_command_before_anything_is_written(tmp_path, c
     err = capsys.readouterr().err
     assert "2 candidate on-ramps" in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_search_stopped_by_a_speed_change_says_where(tmp_path):
+    """The mainline's first edge at 100 km/h ends the search at the second: the error about
+    the plan's d names both, so the user sees that the network has more road than was used."""
+    net = on_ramp_net(tmp_path, first_edge_kmh=100.0)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario(tmp_path, net))
+    text = str(err.value)
+    assert "shorter than the plan's d = 1139 m" in text and "it needs 1240 m" in text
+    assert "stops at 'A1': 'A0' next to it has 2 lanes at 100 km/h" in text
+
+
+def test_the_network_s_speed_may_be_restated_but_not_contradicted(tmp_path):
+    net = on_ramp_net(tmp_path, kmh=100.0)
+    ok = scenario(tmp_path, net, q_m=2000, q_r=300)
+    ok.write_text(ok.read_text() + "[params]\nv_o_kmh = 100\n")
+    assert load_scenario(ok).params.v_o_kmh == 100.0
+    bad = scenario(tmp_path, net, q_m=2000, q_r=300)
+    bad.write_text(bad.read_text() + "[params]\nv_o_kmh = 120\n")
+    with pytest.raises(
+        ScenarioError, match=r"v_O is the mainline speed limit of the network \(100\)"
+    ):
+        load_scenario(bad)
+
+
+def test_a_damaged_cache_entry_is_derived_again(tmp_path):
+    net = on_ramp_net(tmp_path)
+    first = load_scenario(scenario(tmp_path, net)).site
+    text = first.net_file.read_text()
+    first.net_file.write_text(text.replace('changeRight="emergency authority"', ""))
+    again = load_scenario(scenario(tmp_path, net)).site
+    assert again.net_file.read_text().count("changeRight") == text.count("changeRight") > 0
+    assert again.identity() == first.identity()

@@ -176,3 +176,19 @@ def test_the_site_command_prints_the_site_and_draws_it(tmp_path, capsys):
     assert png.is_file() and png.stat().st_size > 10_000
     assert site_main(["--scenario", "no-such-site"]) == 2
     assert "unknown scenario" in capsys.readouterr().err
+
+
+def test_lanes_must_be_a_whole_number(tmp_path):
+    for bad in ("3.0", "2.5", "true", '"3"'):
+        with pytest.raises(ScenarioError, match="give a mainline of 2 to 4 lanes"):
+            load_scenario(scenario_file(tmp_path, f"lanes = {bad}"))
+
+
+def test_the_site_command_wants_a_scenario_or_rebuild_and_a_png_path(tmp_path, capsys):
+    assert site_main([]) == 2
+    assert "--scenario" in capsys.readouterr().err
+    assert site_main(["--png", str(tmp_path / "x.png"), "--rebuild"]) == 2
+    three = str(SCENARIO_DIR / "sites" / "three-lane.toml")
+    for png in (tmp_path, tmp_path / "x.txt"):
+        assert site_main(["--scenario", three, "--png", str(png)]) == 2
+        assert "give the path of a .png file" in capsys.readouterr().err
