@@ -20,6 +20,7 @@ Per-vehicle columns follow SUMO's tripinfo names where one exists (``depart``,
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -113,19 +114,38 @@ def detectors_xml(site: Site, duration_s: float, extra_rows: Sequence[str] = ())
     )
 
 
+# SUMO writes every attribute of these two outputs in a fixed order: read by pattern, which
+# is several times faster than a parser on files of millions of bytes (a file the pattern
+# does not fit is read by the XML parser instead, so a format change cannot go unnoticed)
+_ENTER = re.compile(rb'<instantOut id="([^"]*)" time="([^"]*)" state="enter" vehID="([^"]*)"')
+_LANE_CHANGES = re.compile(
+    rb'<interval begin="([^"]*)"|<lane id="([^"]*)" laneChangedFrom="([^"]*)"'
+)
+
+
 def read_crossings(path: Path) -> pd.DataFrame:
     """First front crossing of each vehicle at the entry and exit points: id, entry_s, exit_s."""
+    data = path.read_bytes()
+    found = [(m[3].decode(), m[1].decode(), float(m[2])) for m in _ENTER.finditer(data)]
+    if not found and b"<instantOut" in data:
+        found = _crossings_by_parser(path)
     first: dict[tuple[str, str], float] = {}
-    for _, el in ET.iterparse(path):
-        if el.tag == "instantOut" and el.get("state") == "enter":
-            point = ENTRY if el.get("id", "").startswith(ENTRY) else EXIT
-            first.setdefault((el.get("vehID"), point), float(el.get("time")))
-        el.clear()
+    for veh, loop, t in found:
+        first.setdefault((veh, ENTRY if loop.startswith(ENTRY) else EXIT), t)
     df = pd.DataFrame([(v, p, t) for (v, p), t in first.items()], columns=["id", "point", "time"])
     wide = df.pivot(index="id", columns="point", values="time") if len(df) else pd.DataFrame()
     wide = wide.reindex(columns=[ENTRY, EXIT])
     wide.columns = ["entry_s", "exit_s"]
     return wide
+
+
+def _crossings_by_parser(path: Path) -> list[tuple[str, str, float]]:
+    out = []
+    for _, el in ET.iterparse(path):
+        if el.tag == "instantOut" and el.get("state") == "enter":
+            out.append((el.get("vehID"), el.get("id", ""), float(el.get("time"))))
+        el.clear()
+    return out
 
 
 def read_tripinfo(path: Path) -> pd.DataFrame:
@@ -321,8 +341,26 @@ def read_accel_lane_halts(path: Path) -> int:
 
 def read_outer_lane_changes(path: Path, site: Site) -> pd.DataFrame:
     """Changes out of the outer lane per 10 s and upstream section: time_from_s, x_from_m, n."""
-    rows = []
-    begin = 0.0
+    data = path.read_bytes()
+    rows, begin, lanes_seen = [], 0.0, False
+    for m in _LANE_CHANGES.finditer(data):
+        if m[1] is not None:
+            begin = float(m[1])
+            continue
+        lanes_seen = True
+        n = float(m[3])
+        if n > 0:
+            edge, lane = m[2].decode().rsplit("_", 1)
+            section = site.section_by_edge.get(edge)
+            if section is not None and int(lane) == section.outer_lane:
+                rows.append((begin, section.x0, n))
+    if not lanes_seen and b"<lane " in data:
+        rows = _lane_changes_by_parser(path, site)
+    return pd.DataFrame(rows, columns=["time_from_s", "x_from_m", "n"])
+
+
+def _lane_changes_by_parser(path: Path, site: Site) -> list[tuple[float, float, float]]:
+    rows, begin = [], 0.0
     for _, el in ET.iterparse(path, events=("start",)):
         if el.tag == "interval":
             begin = float(el.get("begin"))
@@ -332,7 +370,7 @@ def read_outer_lane_changes(path: Path, site: Site) -> pd.DataFrame:
             n = float(el.get("laneChangedFrom", 0.0))
             if section is not None and int(lane) == section.outer_lane and n > 0:
                 rows.append((begin, section.x0, n))
-    return pd.DataFrame(rows, columns=["time_from_s", "x_from_m", "n"])
+    return rows
 
 
 def realised_rho(

@@ -178,3 +178,38 @@ def test_sweep_shares_the_base_case_across_rho():
         ("1A-cav50-rho0.8", "comc"),
     ]
     assert {s.family for s, _ in pairs} == {"1A"}
+
+
+def test_the_fast_readers_of_sumo_outputs_agree_with_the_xml_parser(tmp_path):
+    from comc_sumo import measure
+
+    crossings = tmp_path / "c.xml"
+    rows = [
+        ("entry_main_1", 5.6659, "enter", "m1.0"),
+        ("entry_main_1", 5.7, "stay", "m1.0"),
+        ("entry_ramp", 7.25, "enter", "r.0"),
+        ("exit_0", 90.5, "enter", "m1.0"),
+        ("exit_1", 91.0, "enter", "m1.0"),  # a second exit loop: the first crossing counts
+    ]
+    body = "".join(
+        f'    <instantOut id="{i}" time="{t}" state="{s}" vehID="{v}" speed="33.3"/>\n'
+        for i, t, s, v in rows
+    )
+    crossings.write_text(f"<instantE1>\n{body}</instantE1>\n")
+    fast = measure.read_crossings(crossings)
+    assert fast.loc["m1.0"].tolist() == [5.6659, 90.5] and fast.loc["r.0", "entry_s"] == 7.25
+    # another attribute order (a future SUMO): read by the parser, same table
+    crossings.write_text(crossings.read_text().replace('time="', 'x="1" time="'))
+    assert measure.read_crossings(crossings).equals(fast)
+    changes = tmp_path / "l.xml"
+    changes.write_text(
+        '<meandata>\n<interval begin="0.000" end="10.000" id="lane_changes">\n'
+        '<edge id="main_1000">\n<lane id="main_1000_0" laneChangedFrom="2"/>\n'
+        '<lane id="main_1000_1" laneChangedFrom="1"/>\n</edge>\n</interval>\n'
+        '<interval begin="10.000" end="20.000" id="lane_changes">\n<edge id="main_1100">\n'
+        '<lane id="main_1100_0" laneChangedFrom="0"/>\n</edge>\n</interval>\n</meandata>\n'
+    )
+    lc = measure.read_outer_lane_changes(changes, site.STUDY)
+    assert lc.values.tolist() == [[0.0, 1000.0, 2.0]]  # the outer lane only, nonzero only
+    changes.write_text(changes.read_text().replace("<lane id=", '<lane x="1" id='))
+    assert measure.read_outer_lane_changes(changes, site.STUDY).equals(lc)
