@@ -302,53 +302,28 @@ def site_of(
 # -- the derived network -----------------------------------------------------------------
 
 
+# every derived network: no junction interiors (each edge keeps its exact length), the
+# user's coordinates, speeds to 4 decimals (120 km/h is 33.3333 m/s)
+_DERIVED = ["--no-internal-links", "true", "--offset.disable-normalization", "true"]
+_DERIVED += ["--precision", "4"]
+
+
 def _plain(net: Path, prefix: Path, *, keep: Sequence[str] = ()) -> dict[str, Path]:
-    """The plain-XML files of a network without junction interiors; ``keep``: only these
-    edges, and consecutive edges of the same kind among them joined into one."""
+    """The plain-XML files of a network; ``keep``: only these edges, and consecutive edges
+    of the same kind among them joined into one."""
     crop = ["--keep-edges.explicit", ",".join(keep), "--geometry.remove", "true"] if keep else []
     site_mod.netconvert(
-        [
-            "--sumo-net-file",
-            str(net),
-            "--plain-output-prefix",
-            str(prefix),
-            *crop,
-            "--no-internal-links",
-            "true",
-            "--offset.disable-normalization",
-            "true",
-            "--precision",
-            "4",
-        ]
+        ["--sumo-net-file", str(net), "--plain-output-prefix", str(prefix), *crop, *_DERIVED]
     )
     return {k: Path(f"{prefix}.{k}.xml") for k in ("nod", "edg", "con", "tll", "typ")}
 
 
+_PLAIN_FLAGS = {"nod": "node", "edg": "edge", "con": "connection", "tll": "tllogic", "typ": "type"}
+
+
 def _build(files: Mapping[str, Path], out: Path) -> Path:
-    args = [
-        f"--{flag}-files={files[kind]}"
-        for kind, flag in (
-            ("nod", "node"),
-            ("edg", "edge"),
-            ("con", "connection"),
-            ("tll", "tllogic"),
-            ("typ", "type"),
-        )
-        if files[kind].is_file()
-    ]
-    site_mod.netconvert(
-        [
-            *args,
-            "--output-file",
-            str(out),
-            "--no-internal-links",
-            "true",
-            "--offset.disable-normalization",
-            "true",
-            "--precision",
-            "4",
-        ]
-    )
+    given = [f"--{_PLAIN_FLAGS[k]}-files={f}" for k, f in files.items() if f.is_file()]
+    site_mod.netconvert([*given, "--output-file", str(out), *_DERIVED])
     return out
 
 

@@ -247,13 +247,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     on_ramp = _site(data, where, source)
     params = _params(_table(data, "params", where), vehicle, on_ramp, where)
 
-    try:
-        human = HUMAN_DEFAULT.replace(**_table(data, "human", where))
-    except ComcError as exc:
-        raise ScenarioError(f"{where}: {str(exc).replace('vehicle.', 'human.')}") from None
-    penetration = data.get("cav_penetration", 1.0)
-    if not (is_number(penetration) and 0 <= penetration <= 1):
-        raise fail("cav_penetration", penetration, "must be a number in [0, 1]")
+    human, penetration = _mixed_traffic(data, where, fail)
 
     ref_plan, ref_results = _reference(data, where, fail)
     lc = _lanechange_duration(data, where, fail)
@@ -294,6 +288,18 @@ def _check_site_fits(scenario: Scenario, data: Mapping[str, Any], where: str) ->
             scenario.alinea.check_fits(scenario.site)
         except ComcError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
+
+
+def _mixed_traffic(data: Mapping[str, Any], where: str, fail) -> tuple[VehicleType, float]:
+    """[human] and cav_penetration: who drives the vehicles that are not CAVs, and how many."""
+    try:
+        human = HUMAN_DEFAULT.replace(**_table(data, "human", where))
+    except ComcError as exc:
+        raise ScenarioError(f"{where}: {str(exc).replace('vehicle.', 'human.')}") from None
+    penetration = data.get("cav_penetration", 1.0)
+    if not (is_number(penetration) and 0 <= penetration <= 1):
+        raise fail("cav_penetration", penetration, "must be a number in [0, 1]")
+    return human, penetration
 
 
 def _site(data: Mapping[str, Any], where: str, source: Path | None) -> Site:
