@@ -33,7 +33,7 @@ from comc_sumo.experiment import (
 )
 from comc_sumo.report import flagged_runs, markdown_table, study_table, write_report
 from comc_sumo.scenario import Scenario, load_scenarios
-from comc_sumo.single_run import comc_plan
+from comc_sumo.single_run import comc_plan, run_one
 
 PROG = "python -m comc_sumo.run"
 _logger = logging.getLogger(__name__)
@@ -61,6 +61,11 @@ def build_parser() -> OneLineParser:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs")
     p.add_argument("--force", action="store_true", help="redo complete runs")
     p.add_argument("--keep-sumo-output", action="store_true", help="keep SUMO's raw XML outputs")
+    p.add_argument(
+        "--gui",
+        action="store_true",
+        help="watch one run in sumo-gui (TraCI; the same numbers as libsumo, slower)",
+    )
     _comc_options(p)
     p.add_argument(
         "--scheduler",
@@ -258,9 +263,35 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers} must be >= 1")
     specs = _specs(args)
+    if args.gui:
+        _check_gui(specs)
     _check_writable(args.out)
     with exclusive(args.out):
+        if args.gui:
+            return _watch(args, specs[0])
         return _run_and_report(args, specs)
+
+
+def _check_gui(specs: list[RunSpec]) -> None:
+    if len(specs) != 1:
+        raise UsageError(
+            f"--gui watches one run; this command makes {len(specs)}: give one scenario, one "
+            "case (--cases base or comc) and one seed (--seed-list K)"
+        )
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise UsageError(
+            "--gui needs a screen and none is set (DISPLAY); on a machine without one, "
+            "run the command under xvfb-run -a"
+        )
+
+
+def _watch(args, spec: RunSpec) -> int:
+    """One run in sumo-gui, always made afresh (the numbers equal a libsumo run's)."""
+    summary = run_one(spec, args.out, keep_sumo_output=args.keep_sumo_output, backend="gui")
+    print(markdown_table(study_table(pd.DataFrame([summary]))), end="")
+    write_report(args.out)
+    print(f"wrote {spec.folder(args.out)} and the tables and figures under {args.out}")
+    return 0
 
 
 def _run_and_report(args, specs: list[RunSpec]) -> int:

@@ -30,6 +30,16 @@ def sumo_binary() -> Path:
     return Path(sumo.SUMO_HOME) / "bin" / "sumo"
 
 
+def sumo_gui_binary() -> Path:
+    """The ``sumo-gui`` binary of the pinned eclipse-sumo package."""
+    return sumo_binary().with_name("sumo-gui")
+
+
+# How a session talks to SUMO: libsumo in this process (the default: fastest), or TraCI to a
+# ``sumo`` or ``sumo-gui`` process (slower, but a window to watch a run in)
+BACKENDS = ("libsumo", "traci", "gui")
+
+
 def sumo_version() -> str:
     """Version of the installed eclipse-sumo package (the pinned release)."""
     from importlib.metadata import PackageNotFoundError, version
@@ -142,6 +152,31 @@ def _option(name: str, value: object, base: Path) -> str:
     return f'        <{name} value="{shown}"/>'
 
 
+class TraciLib:
+    """A TraCI connection dressed as the libsumo module: the same domains, constants, step
+    and close, so ``LibsumoSimulator`` drives either (never the module's global connection)."""
+
+    def __init__(self, conn) -> None:
+        import traci
+
+        self._conn = conn
+        self.vehicle, self.lane, self.simulation = conn.vehicle, conn.lane, conn.simulation
+        self.inductionloop, self.trafficlight, self.gui = (
+            conn.inductionloop,
+            conn.trafficlight,
+            conn.gui,
+        )
+        self.TraCIException = traci.TraCIException
+        for name in ("VAR_ROAD_ID", "VAR_LANE_INDEX", "VAR_LANEPOSITION", "VAR_SPEED"):
+            setattr(self, name, getattr(traci.constants, name))
+
+    def simulationStep(self, t_s: float = 0.0) -> None:
+        self._conn.simulationStep(t_s)
+
+    def close(self) -> None:
+        self._conn.close()
+
+
 class SumoSession:
     """One libsumo simulation, open for the length of a ``with`` block.
 
@@ -156,17 +191,28 @@ class SumoSession:
         config_file: Path,
         extra_args: Sequence[str] = (),
         console_log: Path | None = None,
+        backend: str = "libsumo",
+        display_wrapper: Sequence[str] = (),
     ) -> None:
         """``console_log``: where SUMO's own console messages go while the session is open
         (its warnings are written straight to the process's stderr; a batch of runs would
-        otherwise bury the progress lines under them)."""
+        otherwise bury the progress lines under them). ``backend``: one of ``BACKENDS``;
+        ``display_wrapper``: a command the SUMO process runs under (``xvfb-run -a`` for a
+        GUI without a screen)."""
+        if backend not in BACKENDS:
+            raise SimulationError(f"backend {backend!r}: give one of {', '.join(BACKENDS)}")
         self.config_file = Path(config_file)
         self.extra_args = tuple(extra_args)
         self.console_log = console_log
+        self.backend = backend
+        self.display_wrapper = tuple(display_wrapper)
         self._lib = None
         self._saved_fds: tuple[int, int] | None = None
 
     def __enter__(self) -> SumoSession:
+        if self.backend != "libsumo":
+            self._lib = self._start_traci()
+            return self
         if SumoSession._open_in_process:
             raise SimulationError(
                 "a SUMO simulation is already open in this process (libsumo allows one); "
@@ -186,14 +232,37 @@ class SumoSession:
         self._lib = libsumo
         return self
 
+    def _start_traci(self) -> TraciLib:
+        import traci
+
+        gui = self.backend == "gui"
+        binary = sumo_gui_binary() if gui else sumo_binary()
+        cmd = [*self.display_wrapper, str(binary), "-c", str(self.config_file), *self.extra_args]
+        if gui:
+            cmd += ["--start", "--quit-on-end"]  # run at once; close with the run
+        label = f"comc-{os.getpid()}-{id(self)}"
+        log = open(self.console_log, "a") if self.console_log else None  # noqa: SIM115
+        try:
+            traci.start(cmd, label=label, stdout=log)
+        except (traci.TraCIException, traci.FatalTraCIError, OSError) as exc:
+            raise SimulationError(
+                f"{binary.name} did not start with {self.config_file}: {exc} "
+                f"(see {self.console_log})"
+            ) from None
+        finally:
+            if log is not None:
+                log.close()  # the SUMO process holds its own copy
+        return TraciLib(traci.getConnection(label))
+
     def __exit__(self, *exc_info: object) -> None:
         try:
             if self._lib is not None:
                 self._lib.close()
         finally:
             self._lib = None
-            SumoSession._open_in_process = False
-            self._restore_console()
+            if self.backend == "libsumo":
+                SumoSession._open_in_process = False
+                self._restore_console()
 
     def _redirect_console(self) -> None:
         if self.console_log is None:

@@ -113,11 +113,13 @@ class SimResult:
     meter: metering.Meter | None = None
 
 
-def simulate(spec: RunSpec, config_file: Path) -> SimResult:
-    """Run SUMO over the demand and the drain (with the controller for ``comc``)."""
+def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimResult:
+    """Run SUMO over the demand and the drain (with the controller for ``comc``);
+    ``backend``: libsumo, or TraCI to ``sumo`` or ``sumo-gui`` (session.BACKENDS)."""
     end = spec.duration_s + spec.drain_s
     t0 = time.perf_counter()
-    with SumoSession(config_file, console_log=config_file.parent / layout.SUMO_LOG_FILE) as session:
+    log = config_file.parent / layout.SUMO_LOG_FILE
+    with SumoSession(config_file, console_log=log, backend=backend) as session:
         if spec.case.is_metered:
             meter = metering.Meter(LibsumoSimulator(session), spec.meter_settings(), spec.site)
             while _running(session, spec.duration_s, end):
@@ -154,15 +156,18 @@ def _running(session: SumoSession, demand_end_s: float, end_s: float) -> bool:
     return t < demand_end_s - 1e-9 or (session.vehicles_expected() > 0 and t < end_s - 1e-9)
 
 
-def run_one(spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False) -> dict:
-    """Simulate and measure one run into ``spec.folder(out_root)``; returns its summary."""
+def run_one(
+    spec: RunSpec, out_root: Path, *, keep_sumo_output: bool = False, backend: str = "libsumo"
+) -> dict:
+    """Simulate and measure one run into ``spec.folder(out_root)``; returns its summary.
+    The backend does not change the numbers (a test checks TraCI against libsumo)."""
     final = spec.folder(out_root)
     tmp = layout.tmp_folder(final, os.getpid())
     if tmp.exists():
         shutil.rmtree(tmp)
     try:
         config_file, arrivals = prepare_run_files(spec, tmp)
-        result = simulate(spec, config_file)
+        result = simulate(spec, config_file, backend)
         summary = measure_run(spec, tmp, arrivals, result)
         if not keep_sumo_output:
             for name in RAW_OUTPUTS:
