@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from comc_sumo import site as site_mod
-from comc_sumo.params import KMH_PER_MPS
+from comc_sumo.params import KMH_PER_MPS, is_number
 from comc_sumo.site import (
     BANNED_CHANGE_CLASSES,
     LANES,
@@ -95,6 +95,8 @@ def read_net(net_file: Path):
         raise SiteError(f"{net_file} is not a SUMO network (not XML: {exc})") from None
     if root.tag != "net":
         raise SiteError(f"{net_file} is not a SUMO network (its root is <{root.tag}>, not <net>)")
+    if root.get("lefthand") == "true":
+        raise SiteError(f"{net_file} drives on the left: the project handles right-hand traffic")
     try:
         return sumolib.net.readNet(str(net_file))
     except Exception as exc:  # sumolib raises whatever its parser meets
@@ -377,16 +379,21 @@ def _geometry_length(edge) -> float:
 
 
 def _add_splits(files: Mapping[str, Path], splits: Mapping[str, list[float]]) -> None:
-    """Cut the edges: edge X becomes X, X.1, X.2, ...; connections out of X now leave from
-    its last part."""
+    """Cut the edges: edge X becomes X, X.1, X.2, ... (a name the network already has gets a
+    ``~``); connections out of X now leave from its last part."""
     tree = ET.parse(files["edg"])
+    taken = {el.get("id") for el in tree.getroot().iter("edge")}
     last = {}
     for el in tree.getroot().iter("edge"):
         edge_id = el.get("id")
+        before = edge_id
         for k, pos in enumerate(splits.get(edge_id, ()), start=1):
-            before = edge_id if k == 1 else f"{edge_id}.{k - 1}"
-            ET.SubElement(el, "split", pos=f"{pos:.4f}", idBefore=before, idAfter=f"{edge_id}.{k}")
-            last[edge_id] = f"{edge_id}.{k}"
+            after = f"{edge_id}.{k}"
+            while after in taken:
+                after += "~"
+            taken.add(after)
+            ET.SubElement(el, "split", pos=f"{pos:.4f}", idBefore=before, idAfter=after)
+            before = last[edge_id] = after
     tree.write(files["edg"], encoding="utf-8", xml_declaration=True)
     if files["con"].is_file():
         cons = ET.parse(files["con"])
@@ -424,8 +431,10 @@ def derive(
         keep = (*user.mainline, *user.ramp)
         joined = _build(_plain(net_file, Path(tmp) / JOINED, keep=keep), Path(tmp) / "j.net.xml")
         found = find(read_net(joined), Hints(), where)  # cropped to the site: one merge
-        sectioned = _sectioned(joined, found, Path(tmp), site_of(found, name, wp_to_mp_m))
-        _check_cuts(sectioned, where)
+        rough = site_of(found, name, wp_to_mp_m)
+        site_mod.check_geometry(rough, where)  # a length the network lacks, said as such
+        sectioned = _sectioned(joined, found, Path(tmp), rough)
+        _check_cuts(sectioned, rough, where)
         files = _plain(sectioned.net_file, Path(tmp) / FINAL)
         _add_static_ban(files["edg"], sectioned)
         final = _build(files, out_dir / f"{FINAL}.net.xml")
@@ -441,16 +450,28 @@ def _sectioned(joined: Path, found: Found, tmp: Path, rough: Site) -> Site:
     return site_of(find(read_net(split), Hints(), rough.name), rough.name, None, split)
 
 
-def _check_cuts(site: Site, where: str) -> None:
-    """EM and the static ban's start must be section boundaries (the bans end there)."""
+_JUNCTIONS_MOVE = (
+    "the junctions of this network move netconvert's cuts; give the mainline nodes there "
+    "straighter joins (or report the network)"
+)
+
+
+def _check_cuts(site: Site, rough: Site, where: str) -> None:
+    """Cutting kept every length, and EM and the static ban's start are section boundaries
+    (the bans end there)."""
+    for key in ("upstream_m", "merge_area_m", "downstream_m"):
+        if abs(getattr(site, key) - getattr(rough, key)) > CUT_TOLERANCE_M:
+            raise SiteError(
+                f"{where}: cutting the mainline into sections changed its {key} from "
+                f"{getattr(rough, key):.1f} to {getattr(site, key):.1f} m: {_JUNCTIONS_MOVE}"
+            )
     starts = [s.x0 for s in site.sections]
     for what, x in (("EM", site.em_x), ("the static ban's start", site.static_ban_start_x)):
         miss = min(abs(x0 - x) for x0 in starts)
         if miss > CUT_TOLERANCE_M:
             raise SiteError(
                 f"{where}: the derived sections miss {what} (x = {x:.1f} m) by {miss:.2f} m: "
-                "the junctions of this network move netconvert's cuts; give the mainline "
-                "nodes there straighter joins (or report the network)"
+                f"{_JUNCTIONS_MOVE}"
             )
 
 
@@ -478,15 +499,17 @@ def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where
     if not isinstance(name, str) or not name.strip():
         raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
     wp = table.get("wp_to_mp_m")
-    if wp is not None and not (isinstance(wp, int | float) and not isinstance(wp, bool) and wp > 0):
+    if wp is not None and not (is_number(wp) and wp > 0):
         raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
     key = _cache_key(net_file, hints)
     folder = cache_dir() / key
     final = folder / f"{FINAL}.net.xml"
     try:
         if not _entry_ok(folder):
-            shutil.rmtree(folder, ignore_errors=True)  # damaged or of an older layout: redo
+            _set_aside(folder)  # damaged or of an older layout: derived again
             _derive_into(folder, net_file, hints, name.strip())
+            if not _entry_ok(folder):
+                raise SiteError(f"the cache entry {folder} cannot be written: delete it")
         found = find(read_net(final), Hints(), where)
         site = site_of(found, name.strip(), None if wp is None else float(wp), final, key)
         return dataclasses.replace(site, note=_entry(folder).get("note", ""))
@@ -539,6 +562,17 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def _set_aside(folder: Path) -> None:
+    """Move a damaged entry out of the way first (a rename another command never sees half
+    done), then delete it."""
+    if not folder.exists():
+        return
+    aside = folder.with_name(f".damaged-{folder.name}-{os.getpid()}")
+    with contextlib.suppress(OSError):
+        os.replace(folder, aside)
+    shutil.rmtree(aside, ignore_errors=True)
+
+
 def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str) -> None:
     """Derive in a scratch folder beside the cache entry and rename it into place, so a
     half-written entry is never read (and two commands deriving at once both succeed)."""
@@ -548,6 +582,7 @@ def _derive_into(folder: Path, net_file: Path, hints: Hints, name: str) -> None:
         note = derive(net_file, hints, name, None, tmp).note
         entry = {"source": str(net_file), "sha256": _sha256(tmp / f"{FINAL}.net.xml"), "note": note}
         (tmp / ENTRY_FILE).write_text(json.dumps(entry), encoding="utf-8")
+        tmp.chmod(0o755)  # mkdtemp's 0700 would keep a shared cache from other users
         with contextlib.suppress(OSError):  # another command put the same entry there first
             tmp.replace(folder)
     finally:

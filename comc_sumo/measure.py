@@ -123,11 +123,17 @@ _LANE_CHANGES = re.compile(
 )
 
 
+def _complete(data: bytes, root: bytes) -> bool:
+    """The file ends with its root's closing tag (a cut-off file goes to the parser, which
+    says so)."""
+    return data.rstrip().endswith(b"</" + root + b">")
+
+
 def read_crossings(path: Path) -> pd.DataFrame:
     """First front crossing of each vehicle at the entry and exit points: id, entry_s, exit_s."""
     data = path.read_bytes()
     found = [(m[3].decode(), m[1].decode(), float(m[2])) for m in _ENTER.finditer(data)]
-    if not found and b"<instantOut" in data:
+    if (not found and b"<instantOut" in data) or not _complete(data, b"instantE1"):
         found = _crossings_by_parser(path)
     first: dict[tuple[str, str], float] = {}
     for veh, loop, t in found:
@@ -354,7 +360,7 @@ def read_outer_lane_changes(path: Path, site: Site) -> pd.DataFrame:
             section = site.section_by_edge.get(edge)
             if section is not None and int(lane) == section.outer_lane:
                 rows.append((begin, section.x0, n))
-    if not lanes_seen and b"<lane " in data:
+    if (not lanes_seen and b"<lane " in data) or not _complete(data, b"meandata"):
         rows = _lane_changes_by_parser(path, site)
     return pd.DataFrame(rows, columns=["time_from_s", "x_from_m", "n"])
 

@@ -170,7 +170,10 @@ class Scenario:
             name += f"-rho{rho:g}"
         if not changes:
             return self
-        return dataclasses.replace(self, name=name, family=self.family, **changes)
+        varied = dataclasses.replace(self, name=name, family=self.family, **changes)
+        if not varied.site.is_study:  # another rho is another plan: the site must hold it
+            _check_site_holds(varied)
+        return varied
 
     def plan(self, **overrides: float | None) -> PlanResult:
         """The CoMC plan of this demand with the scenario's parameters (and overrides)."""

@@ -41,6 +41,12 @@ def _network(where: site.Site, metered: bool, folder: Path) -> Path:
     if shipped is None:
         built = site.build_network(where, folder, metered=metered, stem="site.build")
         return built.replace(folder / layout.NET_FILE)
+    if not shipped.is_file() and where.net_file is not None:
+        raise ComcError(
+            f"the derived network {shipped} of site {where.name!r} is missing (its cache was "
+            "cleared, or this machine cannot see it): load the scenario again here, e.g. "
+            "with python -m comc_sumo.site --scenario, and rerun"
+        )
     if not shipped.is_file():
         raise ComcError(
             f"network {shipped} is missing: rebuild it with python -m comc_sumo.site --rebuild"

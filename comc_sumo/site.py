@@ -354,7 +354,7 @@ _FOUND_AS = {  # how a found site's figure is named: the user sets the network, 
     "upstream_m": "the network's mainline upstream of MP",
     "merge_area_m": "the network's acceleration lane",
     "downstream_m": "the network's mainline downstream of the merging area",
-    "wp_to_mp_m": "the WP (by the rule at the network's v_O)",
+    "wp_to_mp_m": "the WP's distance before MP",
 }
 
 

@@ -50,10 +50,10 @@ def test_failed_run_is_isolated_and_resume_gives_the_same_summary(
     _, clean = uninterrupted
     real = run_module.simulate
 
-    def crash_on_seed_2(spec, cfg):
+    def crash_on_seed_2(spec, cfg, *backend):
         if spec.seed == 2:
             raise RuntimeError("controller exploded")
-        return real(spec, cfg)
+        return real(spec, cfg, *backend)
 
     monkeypatch.setattr(run_module, "simulate", crash_on_seed_2)
     first = run_batch(specs(), tmp_path, workers=1, log=lambda _: None)
@@ -117,7 +117,7 @@ def test_one_worker_beside_other_work_runs_forked_and_gives_the_same_results(
 
 
 def test_cli_exits_non_zero_and_names_the_failed_run(tmp_path, capsys, monkeypatch):
-    def crash(spec, cfg):
+    def crash(spec, cfg, *backend):
         raise RuntimeError("SUMO said no")
 
     monkeypatch.setattr(run_module, "simulate", crash)

@@ -63,7 +63,7 @@ def test_a_junction_that_moves_the_cuts_is_refused_in_one_line(tmp_path):
     its node; netconvert's cuts then miss EM, and the site is refused rather than banned on
     the wrong sections."""
     net = on_ramp_net(tmp_path, ramp_offset_m=40.0)
-    with pytest.raises(ScenarioError, match="the derived sections miss EM") as err:
+    with pytest.raises(ScenarioError, match="the junctions of this network move") as err:
         derive(net, Hints(), "steep", None, tmp_path / "d")
     assert "\n" not in str(err.value)
 
@@ -77,6 +77,9 @@ def test_the_wp_follows_the_rule_at_the_network_s_speed(tmp_path):
 def test_three_lanes_are_found_and_split(tmp_path):
     s = derive(on_ramp_net(tmp_path, lanes=3), Hints(), "three", 260.0, tmp_path / "d")
     assert s.lanes == 3 and s.section_at(s.mp_x).lanes == 4
+    xs = [x.x0 for x in s.sections]
+    for point in (s.mp_x, s.merge_end_x, s.em_x, s.static_ban_start_x):
+        assert min(abs(x - point) for x in xs) < 0.01, point
     assert s.control_loops[-1] == "ctl_ramp" and len(s.control_loops) == 4
 
 
@@ -188,3 +191,38 @@ def test_a_damaged_cache_entry_is_derived_again(tmp_path):
     again = load_scenario(scenario(tmp_path, net)).site
     assert again.net_file.read_text().count("changeRight") == text.count("changeRight") > 0
     assert again.identity() == first.identity()
+
+
+def test_a_found_site_s_identity_does_not_depend_on_where_it_is_cached(tmp_path, monkeypatch):
+    net = on_ramp_net(tmp_path)
+    monkeypatch.setenv("COMC_SUMO_CACHE", str(tmp_path / "one"))
+    first = load_scenario(scenario(tmp_path, net))
+    monkeypatch.setenv("COMC_SUMO_CACHE", str(tmp_path / "two"))
+    second = load_scenario(scenario(tmp_path, net))
+    assert first.site.net_file != second.site.net_file
+    assert first.site.identity() == second.site.identity()
+
+
+def test_split_names_the_network_already_has_are_not_reused(tmp_path):
+    """A merge edge named A0.1 beside a long A0: the cuts of A0 must not take its name."""
+    net = on_ramp_net(tmp_path, up_edges_m=(1500.0,))
+    text = net.read_text().replace('"M"', '"A0.1"').replace("M_", "A0.1_")
+    renamed = tmp_path / "renamed.net.xml"
+    renamed.write_text(text)
+    s = derive(renamed, Hints(), "renamed", None, tmp_path / "d")
+    assert s.upstream_m == pytest.approx(1500.0, abs=0.5)
+    assert s.section_at(s.mp_x).edge_id == "A0.1" and s.section_at(s.mp_x).is_merge_area
+
+
+def test_another_rho_is_checked_against_the_site(tmp_path):
+    s = load_scenario(SCENARIO_DIR / "sites" / "curved-ramp.toml")
+    with pytest.raises(ScenarioError, match="shorter than the plan's d"):
+        s.variant(rho=0.3)
+
+
+def test_a_left_hand_network_is_refused(tmp_path):
+    net = on_ramp_net(tmp_path)
+    lefty = tmp_path / "lefty.net.xml"
+    lefty.write_text(net.read_text().replace("<net ", '<net lefthand="true" ', 1))
+    with pytest.raises(ScenarioError, match="drives on the left"):
+        load_scenario(scenario(tmp_path, lefty))

@@ -2,6 +2,7 @@
 
 import json
 import math
+import xml.etree.ElementTree as ET
 
 import pandas as pd
 import pytest
@@ -196,6 +197,10 @@ def test_the_fast_readers_of_sumo_outputs_agree_with_the_xml_parser(tmp_path):
         for i, t, s, v in rows
     )
     crossings.write_text(f"<instantE1>\n{body}</instantE1>\n")
+    cut = tmp_path / "cut.xml"
+    cut.write_text(f"<instantE1>\n{body}")  # cut off: the parser reads it, and says so
+    with pytest.raises(ET.ParseError):
+        measure.read_crossings(cut)
     fast = measure.read_crossings(crossings)
     assert fast.loc["m1.0"].tolist() == [5.6659, 90.5] and fast.loc["r.0", "entry_s"] == 7.25
     # another attribute order (a future SUMO): read by the parser, same table
