@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -152,6 +152,10 @@ def _option(name: str, value: object, base: Path) -> str:
     return f'        <{name} value="{shown}"/>'
 
 
+ROLE_COLOURS = {"facilitating": (230, 0, 0, 255), "platoon": (0, 90, 255, 255)}
+BAN_COLOUR = (255, 140, 0, 200)
+
+
 class TraciLib:
     """A TraCI connection dressed as the libsumo module: the same domains, constants, step
     and close, so ``LibsumoSimulator`` drives either (never the module's global connection)."""
@@ -161,11 +165,8 @@ class TraciLib:
 
         self._conn = conn
         self.vehicle, self.lane, self.simulation = conn.vehicle, conn.lane, conn.simulation
-        self.inductionloop, self.trafficlight, self.gui = (
-            conn.inductionloop,
-            conn.trafficlight,
-            conn.gui,
-        )
+        self.inductionloop, self.trafficlight = conn.inductionloop, conn.trafficlight
+        self.gui, self.polygon = conn.gui, conn.polygon
         self.TraCIException = traci.TraCIException
         for name in ("VAR_ROAD_ID", "VAR_LANE_INDEX", "VAR_LANEPOSITION", "VAR_SPEED"):
             setattr(self, name, getattr(traci.constants, name))
@@ -319,6 +320,8 @@ class LibsumoSimulator:
     def __init__(self, session: SumoSession) -> None:
         lib = session.lib
         self._lib = lib
+        self._visible = session.backend == "gui"  # roles are shown in sumo-gui only
+        self._colours: dict[str, tuple] = {}
         self._veh = lib.vehicle
         self._vars = (lib.VAR_ROAD_ID, lib.VAR_LANE_INDEX, lib.VAR_LANEPOSITION, lib.VAR_SPEED)
         self.step_length_s = lib.simulation.getDeltaT()
@@ -365,6 +368,31 @@ class LibsumoSimulator:
             return None
         v = self._veh
         return VehicleState(edge, v.getLaneIndex(veh), v.getLanePosition(veh), v.getSpeed(veh))
+
+    # -- showing: colours in sumo-gui (nothing in libsumo, which has no window) ----------
+    def show(self, veh: str, role: str | None) -> None:
+        """Colour a vehicle by its role (F red, platoon blue); None: its own colour back."""
+        if not self._visible:
+            return
+        if role is None:
+            colour = self._colours.pop(veh, None)
+            if colour is not None:
+                self._veh.setColor(veh, colour)
+            return
+        self._colours.setdefault(veh, self._veh.getColor(veh))
+        self._veh.setColor(veh, ROLE_COLOURS[role])
+
+    def show_lanes(self, lane_ids: Iterable[str], on: bool) -> None:
+        """Mark banned lanes with an orange line along them (removed when the ban lifts)."""
+        if not self._visible:
+            return
+        for lane in lane_ids:
+            name = f"ban:{lane}"
+            if on:
+                shape = self._lib.lane.getShape(lane)
+                self._lib.polygon.add(name, shape, BAN_COLOUR, fill=False, layer=10, lineWidth=1.5)
+            else:
+                self._lib.polygon.remove(name)
 
     def lane_vehicles(self, lane_id: str) -> tuple[str, ...]:
         return tuple(self._lib.lane.getLastStepVehicleIDs(lane_id))

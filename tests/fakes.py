@@ -34,6 +34,13 @@ class FakeSimulator:
     def put_ramp(self, veh: str, pos_m: float, speed_mps: float = 0.0, **kw):
         self.put(veh, site.RAMP_EDGE, 0, pos_m, speed_mps, **kw)
 
+    # -- showing: nothing to show without a window --------------------------------------------
+    def show(self, veh, role):
+        pass
+
+    def show_lanes(self, lane_ids, on):
+        pass
+
     # -- reading ---------------------------------------------------------------------------
     def departed(self):
         out, self.new = tuple(self.new), []

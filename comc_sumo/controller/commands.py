@@ -45,21 +45,25 @@ class Commands:
         for lane in lanes:
             banned[lane] = self.sim.change_permissions(lane, -1)
             self.sim.set_change_permissions(lane, allowed, -1)
+        self.sim.show_lanes(banned, True)
         return banned
 
     def lift_ban(self, banned: dict[str, tuple[str, ...]]) -> None:
         for lane, classes in banned.items():
             self.sim.set_change_permissions(lane, classes, -1)
+        self.sim.show_lanes(banned, False)
 
     def take_facilitating(self, f: str) -> int:
         """F keeps its lane from now on; returns its lane-change mode before."""
         before = self.sim.lane_change_mode(f)
         self.sim.set_lane_change_mode(f, NO_LANE_CHANGES)
+        self.sim.show(f, "facilitating")
         return before
 
     def release_facilitating(self, f: str, lc_mode_before: int) -> None:
         self.sim.release_speed(f)
         self.sim.set_lane_change_mode(f, lc_mode_before)
+        self.sim.show(f, None)
 
     def watch(self, vehicles: Iterable[str]) -> None:
         for veh in vehicles:
@@ -85,6 +89,7 @@ class Commands:
         self.sim.set_speed_factor(veh, self.params.v_o_kmh / self.params.v_r_kmh)
         self.sim.set_lc_parameter(veh, "lcAssertive", self.lc_assertive)
         self.sim.watch(veh)
+        self.sim.show(veh, "platoon")
         return accel_before
 
     def steer(self, veh: str, speed_mps: float) -> None:
@@ -97,6 +102,7 @@ class Commands:
         self.sim.set_speed_factor(m.veh, 1.0)
         self.sim.set_accel(m.veh, m.accel_before)
         self.sim.set_lc_parameter(m.veh, "lcAssertive", 1.0)
+        self.sim.show(m.veh, None)
 
 
 def ban_lanes(site: Site, x0: float, x1: float) -> Sequence[str]:

@@ -7,7 +7,7 @@ that implement it over hand-made states, so no decision needs SUMO to be checked
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import NamedTuple, Protocol
 
 
@@ -57,3 +57,7 @@ class Simulator(Protocol):
     def set_change_permissions(
         self, lane_id: str, classes: Sequence[str], direction: int
     ) -> None: ...
+
+    # -- showing (a window to watch; no effect on the simulation) -------------------------
+    def show(self, veh: str, role: str | None) -> None: ...
+    def show_lanes(self, lane_ids: Iterable[str], on: bool) -> None: ...
