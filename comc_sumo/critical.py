@@ -2,9 +2,11 @@
 
 Runs the ALINEA case with the meter held green (so traffic is the base case's, on the metered
 network) for a scenario whose base case breaks down, reads the meter's loops per control
-interval, and takes the occupancy (1 % bins) at which the mean downstream flow peaks. The
-answer is stored per lane-change duration in ``networks/critical_occupancy.json`` with the
-command that measured it; ``[alinea] o_target_pct = "auto"`` (the default) reads it.
+interval, and takes the occupancy (1 % bins) at which the mean downstream flow peaks. For
+the study's site the answer is stored per lane-change duration in
+``networks/critical_occupancy.json`` with the command that measured it, which
+``[alinea] o_target_pct = "auto"`` (the default) reads; for any other site it is written
+into ``--out`` and printed as the ``[alinea]`` line to put in that site's scenario.
 """
 
 from __future__ import annotations
@@ -55,10 +57,10 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.scenario == "all" or "," in args.scenario:
         raise UsageError(f"--scenario {args.scenario!r}: give one scenario, whose base breaks down")
     s = load_scenario(args.scenario)
-    if not s.site.is_study:  # the file holds the study site's measurements only
+    if s.site.net_file is not None:
         raise UsageError(
-            f"--scenario {args.scenario!r} runs on site {s.site.name!r}: the critical occupancy "
-            "is measured and stored for the study's site only"
+            f"--scenario {args.scenario!r}: site {s.site.name!r} was found in your network, "
+            "and the metered network is built for the project's own sites only"
         )
     open_meter = dataclasses.replace(s.alinea, hold_green=True)
     s = dataclasses.replace(s, name=f"{s.name}-meter-open", alinea=open_meter)
@@ -75,23 +77,30 @@ def _main(argv: Sequence[str] | None) -> int:
         rows += pd.read_csv(spec.folder(args.out) / layout.METER_FILE).to_dict("records")
     found = critical_from_log(rows)
     found.update(
+        site=s.site.name,
         measured=time.strftime("%Y-%m-%d"),
         command=" ".join([PROG, *(argv if argv is not None else sys.argv[1:])]),
         scenario=args.scenario,
         seeds=args.seeds,
         duration_s=args.duration,
     )
+    said = (
+        f"critical occupancy {found['o_crit_pct']:.1f} % (downstream flow "
+        f"{found['q_max_vph']:.0f} veh/h) for {args.lanechange_duration:g} s lane changes"
+    )
+    if not s.site.is_study:  # the shipped file holds the study site's only
+        path = args.out / CRITICAL_FILE.name
+        write_critical(args.lanechange_duration, found, path)
+        print(f"{said} on site {s.site.name!r}; wrote {path}; put in its scenario's [alinea]:")
+        print(f"o_target_pct = {found['o_crit_pct']:.1f}")
+        return 0
     try:
         before = critical_occupancy(args.lanechange_duration)
         print(f"replacing the entry measured by: {before.get('command')}", file=sys.stderr)
     except ComcError:
         pass  # the first measurement for this duration
     write_critical(args.lanechange_duration, found)
-    print(
-        f"critical occupancy {found['o_crit_pct']:.1f} % (downstream flow "
-        f"{found['q_max_vph']:.0f} veh/h) for {args.lanechange_duration:g} s lane changes; "
-        f"wrote {CRITICAL_FILE}"
-    )
+    print(f"{said}; wrote {CRITICAL_FILE}")
     return 0
 
 

@@ -138,7 +138,8 @@ class AlineaSettings:
         if not where.is_study:
             raise ParameterError(
                 f'alinea.o_target_pct = "auto" is measured for the study\'s site only; site '
-                f"{where.name!r}: give its critical occupancy in % in [alinea]"
+                f"{where.name!r}: give its critical occupancy in % in [alinea] (measure it "
+                "with python -m comc_sumo.critical --scenario <this scenario>)"
             )
         return replace(self, o_target_pct=critical_occupancy(lanechange_duration_s)["o_crit_pct"])
 

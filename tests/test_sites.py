@@ -192,3 +192,15 @@ def test_the_site_command_wants_a_scenario_or_rebuild_and_a_png_path(tmp_path, c
     for png in (tmp_path, tmp_path / "x.txt"):
         assert site_main(["--scenario", three, "--png", str(png)]) == 2
         assert "give the path of a .png file" in capsys.readouterr().err
+
+
+def test_critical_measures_another_site_without_touching_the_study_s_file(tmp_path, capsys):
+    from comc_sumo.critical import main as critical_main
+    from comc_sumo.metering import CRITICAL_FILE
+
+    before = CRITICAL_FILE.read_bytes()
+    three = str(SCENARIO_DIR / "sites" / "three-lane.toml")
+    argv = ["--scenario", three, "--seeds", "1", "--duration", "900", "--out", str(tmp_path)]
+    assert critical_main(argv) == 0
+    assert "o_target_pct = " in capsys.readouterr().out
+    assert (tmp_path / CRITICAL_FILE.name).is_file() and CRITICAL_FILE.read_bytes() == before
