@@ -144,6 +144,8 @@ def scenario_digest(scenario: Scenario) -> str:
     content = {name: getattr(scenario, name) for name in _SIMULATED_FIELDS}
     if not scenario.site.is_study:  # the study's runs keep the digest they were made with
         content["site"] = scenario.site.identity()
+    if scenario.faults.any:
+        content["faults"] = scenario.faults
     return digest(content)
 
 

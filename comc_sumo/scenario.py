@@ -19,6 +19,7 @@ File layout (see ``scenarios/1A.toml``)::
     [human]                          # optional overrides of the human-driven type
     [site]                           # optional: a straight on-ramp of another geometry
     upstream_m = 1500                # (also merge_area_m, downstream_m, ramp_m, wp_to_mp_m)
+    [faults]                         # optional: command_delay_s, command_loss, noncompliant
     [simulation]                     # optional
     lanechange_duration_s = 0        # seconds a lane change takes (default: the package's)
     [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
@@ -36,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from comc_sumo.errors import ComcError, ScenarioError
+from comc_sumo.faults import NO_FAULTS, FaultSettings
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.params import KMH_PER_MPS, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
@@ -57,6 +59,7 @@ _TOP_KEYS = {
     "simulation",
     "alinea",
     "site",
+    "faults",
 }
 _SIMULATION_KEYS = {"lanechange_duration_s"}
 _DEMAND_KEYS = {"q_m_vph_per_lane", "q_r_vph", "profile"}
@@ -132,6 +135,8 @@ class Scenario:
     alinea: AlineaSettings = field(default_factory=AlineaSettings)
     # [site]: the on-ramp (comc_sumo.site); the study's by default
     site: Site = STUDY
+    # [faults]: the controller's link to the vehicles (comc_sumo.faults); perfect by default
+    faults: FaultSettings = NO_FAULTS
 
     def __post_init__(self) -> None:
         if not valid_name(self.name):
@@ -256,6 +261,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     lc = _lanechange_duration(data, where, fail)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
+        faults = FaultSettings.from_table(_table(data, "faults", where), where)
     except ComcError as exc:
         raise ScenarioError(str(exc)) from None
 
@@ -277,6 +283,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         lanechange_duration_s=None if lc is None else float(lc),
         alinea=alinea,
         site=on_ramp,
+        faults=faults,
     )
     _check_site_fits(scenario, data, where)
     return scenario

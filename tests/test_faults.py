@@ -1,0 +1,108 @@
+"""Faults between the controller and the vehicles: drawn from their own stream, applied to
+commands only (never to what the controller reads, never to the road's ban)."""
+
+import pytest
+from fakes import FakeSimulator
+
+from comc_sumo.errors import ScenarioError
+from comc_sumo.experiment import scenario_digest
+from comc_sumo.faults import NO_FAULTS, FaultSettings, FaultyLink
+from comc_sumo.scenario import load_scenario
+
+
+def sim_with(*vehicles):
+    sim = FakeSimulator(0.0)
+    for v in vehicles:
+        sim.put_ramp(v, 400.0, 5.0)
+    return sim
+
+
+def speeds(sim):
+    return [c for c in sim.commands if c[0] == "speed"]
+
+
+def test_no_faults_is_the_default_and_keeps_the_study_s_digest(tmp_path):
+    s = load_scenario("2C")
+    assert s.faults == NO_FAULTS and not s.faults.any
+    own = tmp_path / "f.toml"
+    own.write_text((s.source.read_text()) + "\n[faults]\ncommand_loss = 0.0\n")
+    assert scenario_digest(load_scenario(own)) == scenario_digest(s)
+
+
+def test_a_lost_command_never_arrives_and_is_counted():
+    sim = sim_with("a")
+    link = FaultyLink(sim, FaultSettings(command_loss=1.0), seed=1)
+    link.command_speed("a", 10.0)
+    assert speeds(sim) == [] and link.counts["lost"] == 1
+    assert link.state("a") is not None  # reading passes straight through
+
+
+def test_a_delayed_command_arrives_after_the_delay_in_order():
+    sim = sim_with("a")
+    link = FaultyLink(sim, FaultSettings(command_delay_s=1.0), seed=1)
+    link.command_speed("a", 10.0)
+    link.command_speed("a", 12.0)
+    sim.time_s = 0.9
+    link.deliver()
+    assert speeds(sim) == []
+    sim.time_s = 1.0
+    link.deliver()
+    assert [c[2] for c in speeds(sim)] == [10.0, 12.0]
+
+
+def test_a_noncompliant_vehicle_ignores_every_command_and_the_ban_still_holds():
+    sim = sim_with("a", "b")
+    link = FaultyLink(sim, FaultSettings(noncompliant=1.0), seed=3)
+    link.command_speed("a", 10.0)
+    link.set_lane_change_mode("a", 0)
+    link.set_change_permissions("main_1000_1", ("emergency",), -1)  # the road, not a message
+    assert not [c for c in sim.commands if c[1] == "a"]
+    assert ("permissions", "main_1000_1") in {c[:2] for c in sim.commands}
+    assert link.noncompliant == {"a"} and link.summary()["fault_noncompliant_vehicles"] == 1
+
+
+def test_faults_are_drawn_from_their_own_seeded_stream():
+    def lost(seed):
+        sim = sim_with("a")
+        link = FaultyLink(sim, FaultSettings(command_loss=0.5), seed=seed)
+        for k in range(50):
+            link.command_speed("a", float(k))
+        return [c[2] for c in speeds(sim)]
+
+    assert lost(7) == lost(7) and lost(7) != lost(8)
+
+
+@pytest.mark.parametrize(
+    ("rows", "says"),
+    [
+        ("command_loss = 1.5", "faults.command_loss = 1.5: give a probability in [0, 1]"),
+        ("command_delay_s = -1", "faults.command_delay_s = -1: give seconds in [0, 10]"),
+        ("latency = 1", "[faults] has no key 'latency'"),
+        ('noncompliant = "x"', "faults.noncompliant = 'x': give a probability in [0, 1]"),
+    ],
+)
+def test_bad_faults_are_one_line(tmp_path, rows, says):
+    own = tmp_path / "f.toml"
+    own.write_text(load_scenario("1A").source.read_text() + f"\n[faults]\n{rows}\n")
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(own)
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "fault", ["command_delay_s = 0.5", "command_loss = 0.05", "noncompliant = 0.05"]
+)
+def test_a_short_sumo_run_with_each_fault(tmp_path, fault):
+    import dataclasses
+
+    from comc_sumo.cases import COMC
+    from comc_sumo.experiment import RunSpec
+    from comc_sumo.single_run import run_one
+
+    own = tmp_path / "f.toml"
+    own.write_text(load_scenario("1A").source.read_text() + f"\n[faults]\n{fault}\n")
+    s = dataclasses.replace(load_scenario(own), name="faulty")
+    summary = run_one(RunSpec(s, COMC, 1, 240.0), tmp_path / "out")
+    assert summary["fault_commands_sent"] > 0 and summary["collisions"] == 0
+    key = {"command_delay_s": "delayed", "command_loss": "lost", "noncompliant": "ignored"}
+    assert summary[f"fault_commands_{key[fault.split(' ')[0]]}"] > 0
