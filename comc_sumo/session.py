@@ -8,7 +8,10 @@ process, so nothing else in the package holds simulator state.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+import subprocess
 import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -152,6 +155,18 @@ def _option(name: str, value: object, base: Path) -> str:
     return f'        <{name} value="{shown}"/>'
 
 
+CONNECT_RETRIES = 30  # seconds for SUMO to open its port (sumo-gui under Xvfb takes a few)
+PROCESS_EXIT_S = 10.0  # how long a closed SUMO process may take to end before it is killed
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = path.read_text(encoding="utf-8", errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return lines[-1] if lines else ""
+
+
 ROLE_COLOURS = {"facilitating": (230, 0, 0, 255), "platoon": (0, 90, 255, 255)}
 BAN_COLOUR = (255, 140, 0, 200)
 
@@ -168,14 +183,21 @@ class TraciLib:
         self.inductionloop, self.trafficlight = conn.inductionloop, conn.trafficlight
         self.gui, self.polygon = conn.gui, conn.polygon
         self.TraCIException = traci.TraCIException
+        self._fatal = traci.FatalTraCIError
         for name in ("VAR_ROAD_ID", "VAR_LANE_INDEX", "VAR_LANEPOSITION", "VAR_SPEED"):
             setattr(self, name, getattr(traci.constants, name))
 
     def simulationStep(self, t_s: float = 0.0) -> None:
-        self._conn.simulationStep(t_s)
+        try:
+            self._conn.simulationStep(t_s)
+        except self._fatal as exc:
+            raise SimulationError(
+                f"the SUMO process ended during the run (its window closed?): {exc}"
+            ) from None
 
     def close(self) -> None:
-        self._conn.close()
+        with contextlib.suppress(self._fatal):  # a process that died is closed already
+            self._conn.close()
 
 
 class SumoSession:
@@ -209,6 +231,7 @@ class SumoSession:
         self.display_wrapper = tuple(display_wrapper)
         self._lib = None
         self._saved_fds: tuple[int, int] | None = None
+        self._proc: subprocess.Popen | None = None  # the SUMO process of a TraCI session
 
     def __enter__(self) -> SumoSession:
         if self.backend != "libsumo":
@@ -234,26 +257,42 @@ class SumoSession:
         return self
 
     def _start_traci(self) -> TraciLib:
+        """SUMO (or sumo-gui) as its own process, connected once on a free port; the
+        connection is this session's, never traci's global one."""
         import traci
+        from sumolib.miscutils import getFreeSocketPort
 
         gui = self.backend == "gui"
         binary = sumo_gui_binary() if gui else sumo_binary()
+        port = getFreeSocketPort()
         cmd = [*self.display_wrapper, str(binary), "-c", str(self.config_file), *self.extra_args]
+        cmd += ["--remote-port", str(port)]
         if gui:
             cmd += ["--start", "--quit-on-end"]  # run at once; close with the run
-        label = f"comc-{os.getpid()}-{id(self)}"
-        log = open(self.console_log, "a") if self.console_log else None  # noqa: SIM115
+        log_path = self.console_log or Path(os.devnull)
+        with open(log_path, "a") as log:
+            self._proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
         try:
-            traci.start(cmd, label=label, stdout=log)
-        except (traci.TraCIException, traci.FatalTraCIError, OSError) as exc:
+            with contextlib.redirect_stdout(io.StringIO()):  # traci's "Retrying" lines
+                conn = traci.connect(port, numRetries=CONNECT_RETRIES, proc=self._proc)
+        except (traci.TraCIException, traci.FatalTraCIError):
+            self._stop_process()
             raise SimulationError(
-                f"{binary.name} did not start with {self.config_file}: {exc} "
-                f"(see {self.console_log})"
+                f"{binary.name} did not start with {self.config_file}: "
+                f"{_last_line(log_path) or 'no message'} (its log: {log_path.name}, kept with "
+                "the failed run)"
             ) from None
-        finally:
-            if log is not None:
-                log.close()  # the SUMO process holds its own copy
-        return TraciLib(traci.getConnection(label))
+        return TraciLib(conn)
+
+    def _stop_process(self) -> None:
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        try:
+            proc.wait(timeout=PROCESS_EXIT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
     def __exit__(self, *exc_info: object) -> None:
         try:
@@ -264,6 +303,8 @@ class SumoSession:
             if self.backend == "libsumo":
                 SumoSession._open_in_process = False
                 self._restore_console()
+            else:
+                self._stop_process()
 
     def _redirect_console(self) -> None:
         if self.console_log is None:

@@ -1,8 +1,8 @@
 """TraCI and sumo-gui behind the same simulator interface as libsumo: the same numbers, and a
 window a user can watch (tested under Xvfb where it is installed)."""
 
-import json
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -13,7 +13,7 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.experiment import RunSpec
 from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario
-from comc_sumo.session import LibsumoSimulator, SumoSession
+from comc_sumo.session import ROLE_COLOURS, LibsumoSimulator, SumoSession
 from comc_sumo.single_run import comc_plan, prepare_run_files, run_one
 
 VOLATILE = {"wall_s"}
@@ -47,27 +47,38 @@ def test_gui_watches_one_run_and_needs_a_screen(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is not installed")
+def _xvfb_works() -> bool:
+    if shutil.which("xvfb-run") is None:
+        return False
+    probe = subprocess.run(["xvfb-run", "-a", "true"], capture_output=True, timeout=60)
+    return probe.returncode == 0
+
+
+@pytest.mark.skipif(not _xvfb_works(), reason="Xvfb is not installed or cannot start")
 def test_a_cycle_in_sumo_gui_under_xvfb_makes_a_screenshot(tmp_path):
-    """F in red and the platoon in blue, in view: the screenshot is not blank."""
+    """The controller colours F red and the platoon blue and lines the banned lanes in
+    orange; with a cycle in view, the screenshot shows the platoon's blue."""
     s = spec()
     cfg, _ = prepare_run_files(s, tmp_path / "run")
     shot = tmp_path / "cycle.png"
-    with SumoSession(cfg, backend="gui", display_wrapper=["xvfb-run", "-a"]) as session:
+    args = ["--window-size", "1000,500"]
+    with SumoSession(cfg, args, backend="gui", display_wrapper=["xvfb-run", "-a"]) as session:
         sim = LibsumoSimulator(session)
         ctl = CoMCController(sim, comc_plan(s.scenario), s.scenario.params, ControllerConfig())
-        gui, veh = session.lib.gui, session.lib.vehicle
-        while session.time_s < 240.0 and not (ctl.cycle and ctl.cycle.members):
+        while session.time_s < 240.0 and not (ctl.cycle and len(ctl.cycle.members) >= 2):
             session.step()
             ctl.step()
         assert ctl.cycle is not None and ctl.cycle.members
-        veh.setColor(ctl.cycle.facilitating, (255, 0, 0, 255))
-        for m in ctl.cycle.members:
-            veh.setColor(m.veh, (0, 0, 255, 255))
-        gui.trackVehicle("View #0", ctl.cycle.members[0].veh)
-        gui.setZoom("View #0", 800.0)
-        gui.screenshot("View #0", str(shot))
+        f, first = ctl.cycle.facilitating, ctl.cycle.members[0].veh
+        assert session.lib.vehicle.getColor(f)[:3] == ROLE_COLOURS["facilitating"][:3]
+        assert session.lib.vehicle.getColor(first)[:3] == ROLE_COLOURS["platoon"][:3]
+        assert any(p.startswith("ban:") for p in session.lib.polygon.getIDList())
+        x, y = session.lib.vehicle.getPosition(first)
+        session.lib.gui.setBoundary("View #0", x - 60.0, y - 30.0, x + 60.0, y + 30.0)
         session.step()
-    pixels = image.imread(shot)
+        session.lib.gui.screenshot("View #0", str(shot))
+        session.step()
+    pixels = image.imread(shot)[..., :3]
+    blue = np.all(np.abs(pixels - np.array(ROLE_COLOURS["platoon"][:3]) / 255.0) < 0.15, axis=-1)
     assert pixels.shape[0] > 100 and float(np.std(pixels)) > 0.02  # not one flat colour
-    assert json.dumps(pixels.shape)  # a real image was written
+    assert blue.sum() > 20  # the platoon is there, in its colour
