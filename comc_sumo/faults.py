@@ -5,13 +5,16 @@
 * ``command_delay_s``: every command reaches its vehicle this much later (V2I latency);
 * ``command_loss``: each command message is lost with this probability (the vehicle keeps
   its previous command; the controller learns it only from what it observes);
-* ``noncompliant``: each vehicle the controller commands ignores all its commands with this
-  probability (it drives on its own models), drawn once per vehicle.
+* ``noncompliant``: each facilitating vehicle or platoon member ignores the controller with
+  this probability, drawn once when it is appointed or released: F keeps its own speed and
+  lane changes; a member leaves the queue but drives on its own models.
 
-:class:`FaultyLink` stands between the controller and the simulator: reading passes straight
-through, commands to vehicles go through the faults. The lane-change ban is infrastructure
-(the road's markings), not a message to a vehicle, and is not affected. Faults are drawn from
-a stream of their own, seeded by the run's seed, so base and CoMC still see the same arrivals.
+:class:`FaultyLink` stands between the controller and its commands
+(:class:`~comc_sumo.controller.commands.Commands`): one message is one command to a vehicle
+("queue at the WP", "go", "hold this speed", ...), lost or delayed as a whole. What the
+controller reads is not affected, and neither is the lane-change ban: it is the road's
+markings, not a message. Loss and compliance are drawn from two streams of their own, seeded
+by the run's seed, so base and CoMC still see the same arrivals and a run repeats exactly.
 """
 
 from __future__ import annotations
@@ -26,20 +29,8 @@ import numpy as np
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import is_number
 
-FAULT_STREAM = 16  # the seed sequence's second word for the fault stream
+FAULT_STREAM = 16  # the seed sequence's second word for the fault streams
 MAX_DELAY_S = 10.0
-# the Simulator's commands to a vehicle (its first argument is the vehicle's id)
-VEHICLE_COMMANDS = (
-    "stop_at",
-    "cancel_stop",
-    "command_speed",
-    "release_speed",
-    "set_lane_change_mode",
-    "set_accel",
-    "set_speed_factor",
-    "set_type",
-    "set_lc_parameter",
-)
 
 
 @dataclass(frozen=True)
@@ -81,70 +72,102 @@ NO_FAULTS = FaultSettings()
 
 
 class FaultyLink:
-    """The controller's simulator, with its commands to vehicles sent over a faulty link.
+    """The controller's commands, sent over a faulty link (the same methods as Commands).
 
-    Call :meth:`deliver` once a step, before the controller's step: commands whose delay
-    has run out reach their vehicles then (in the order they were sent)."""
+    Call :meth:`deliver` once a step, before the controller's step: messages whose delay has
+    run out reach their vehicles then, in the order they were sent."""
 
-    def __init__(self, sim, faults: FaultSettings, seed: int) -> None:
-        self._sim, self.faults = sim, faults
-        self._rng = np.random.default_rng(np.random.SeedSequence([seed, FAULT_STREAM]))
-        self._compliant: dict[str, bool] = {}
+    def __init__(self, commands, faults: FaultSettings, seed: int) -> None:
+        self._commands, self.faults = commands, faults
+        loss, compliance = np.random.SeedSequence([seed, FAULT_STREAM]).spawn(2)
+        self._loss_rng = np.random.default_rng(loss)
+        self._compliance_rng = np.random.default_rng(compliance)
+        self.noncompliant: set[str] = set()
         self._queue: list[tuple[float, int, str, tuple]] = []
         self._order = itertools.count()
         self.counts = {"sent": 0, "lost": 0, "ignored": 0, "delayed": 0}
-        self.noncompliant: set[str] = set()
 
-    def __getattr__(self, name: str):
-        attr = getattr(self._sim, name)
-        if name not in VEHICLE_COMMANDS:
-            return attr  # reading, the ban, showing: straight through
-        return lambda *args: self._send(name, args)
+    # -- infrastructure and bookkeeping: not messages to vehicles ---------------------------
+    def ban_right_changes(self, lanes):
+        return self._commands.ban_right_changes(lanes)
 
-    @property
-    def time_s(self) -> float:
-        return self._sim.time_s
+    def lift_ban(self, banned) -> None:
+        self._commands.lift_ban(banned)
 
-    def _send(self, name: str, args: tuple) -> None:
+    def watch(self, vehicles) -> None:
+        self._commands.watch(vehicles)
+
+    def unwatch(self, vehicles) -> None:
+        self._commands.unwatch(vehicles)
+
+    # -- messages ---------------------------------------------------------------------------
+    def queue_at_wp(self, veh: str, ramp_edge: str, wp_pos_m: float) -> None:
+        self._send(veh, "queue_at_wp", (veh, ramp_edge, wp_pos_m))
+
+    def let_go(self, veh: str) -> None:
+        self._send(veh, "let_go", (veh,))
+
+    def take_facilitating(self, f: str) -> int:
+        self._draw_compliance(f)
+        before = self._commands.sim.lane_change_mode(f)  # read, whatever reaches F
+        self._send(f, "take_facilitating", (f,))
+        return before
+
+    def release_facilitating(self, f: str, lc_mode_before: int) -> None:
+        self._send(f, "release_facilitating", (f, lc_mode_before))
+
+    def launch(self, veh: str) -> float:
+        self._draw_compliance(veh)
+        accel_before = self._commands.sim.accel_mps2(veh)  # read, whatever reaches it
+        self._commands.sim.watch(veh)  # the controller observes it from now, message or not
+        if veh in self.noncompliant:  # it leaves the queue, then drives on its own
+            self.counts["ignored"] += 1
+            self._send(veh, "let_go", (veh,), obeyed_anyway=True)
+        else:
+            self._send(veh, "launch", (veh,))
+        return accel_before
+
+    def steer(self, veh: str, speed_mps: float) -> None:
+        self._send(veh, "steer", (veh, speed_mps))
+
+    def hand_back(self, m) -> None:
+        self._send(m.veh, "hand_back", (m,))
+
+    # -- the link ---------------------------------------------------------------------------
+    def _draw_compliance(self, veh: str) -> None:
+        p = self.faults.noncompliant
+        if p and veh not in self.noncompliant and self._compliance_rng.random() < p:
+            self.noncompliant.add(veh)
+
+    def _send(self, veh: str, name: str, args: tuple, *, obeyed_anyway: bool = False) -> None:
         self.counts["sent"] += 1
-        veh = args[0]
-        if not self._complies(veh):
+        if veh in self.noncompliant and not obeyed_anyway:
             self.counts["ignored"] += 1
             return
-        if self.faults.command_loss and self._rng.random() < self.faults.command_loss:
+        if self.faults.command_loss and self._loss_rng.random() < self.faults.command_loss:
             self.counts["lost"] += 1
             return
         if self.faults.command_delay_s > 0:
             self.counts["delayed"] += 1
-            due = self._sim.time_s + self.faults.command_delay_s
+            due = self._commands.sim.time_s + self.faults.command_delay_s
             heapq.heappush(self._queue, (due, next(self._order), name, args))
             return
-        self._apply(name, args)
-
-    def _complies(self, veh: str) -> bool:
-        if veh not in self._compliant:
-            ok = not (self.faults.noncompliant and self._rng.random() < self.faults.noncompliant)
-            self._compliant[veh] = ok
-            if not ok:
-                self.noncompliant.add(veh)
-        return self._compliant[veh]
+        getattr(self._commands, name)(*args)
 
     def deliver(self) -> None:
-        """Apply the delayed commands that are due (a vehicle gone by then gets nothing)."""
-        t = self._sim.time_s
-        while self._queue and self._queue[0][0] <= t + 1e-9:
+        """Apply the delayed messages that are due (a vehicle gone by then gets nothing)."""
+        sim = self._commands.sim
+        while self._queue and self._queue[0][0] <= sim.time_s + 1e-9:
             _, _, name, args = heapq.heappop(self._queue)
-            if self._sim.state(args[0]) is not None:
-                self._apply(name, args)
-
-    def _apply(self, name: str, args: tuple) -> None:
-        getattr(self._sim, name)(*args)
+            veh = args[0].veh if name == "hand_back" else args[0]
+            if sim.state(veh) is not None:
+                getattr(self._commands, name)(*args)
 
     def summary(self) -> dict:
         return {
-            "fault_commands_sent": self.counts["sent"],
-            "fault_commands_lost": self.counts["lost"],
-            "fault_commands_ignored": self.counts["ignored"],
-            "fault_commands_delayed": self.counts["delayed"],
+            "fault_messages_sent": self.counts["sent"],
+            "fault_messages_lost": self.counts["lost"],
+            "fault_messages_ignored": self.counts["ignored"],
+            "fault_messages_delayed": self.counts["delayed"],
             "fault_noncompliant_vehicles": len(self.noncompliant),
         }

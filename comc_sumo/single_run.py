@@ -24,7 +24,6 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import RunSpec, run_set, setting
-from comc_sumo.faults import FaultyLink
 from comc_sumo.params import S_PER_H
 from comc_sumo.plan import NoPlan, Plan
 from comc_sumo.scenario import Scenario
@@ -118,7 +117,6 @@ class SimResult:
     end_s: float
     controller: CoMCController | None = None
     meter: metering.Meter | None = None
-    link: FaultyLink | None = None  # the faults between controller and vehicles, if any
 
 
 def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimResult:
@@ -139,12 +137,8 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
             while _running(session, spec.duration_s, end):
                 session.run_until(min(session.time_s + CHUNK_S, end))
             return SimResult(time.perf_counter() - t0, session.time_s)
-        sim = LibsumoSimulator(session)
-        link = (
-            FaultyLink(sim, spec.scenario.faults, spec.seed) if spec.scenario.faults.any else None
-        )
         controller = CoMCController(
-            link or sim,
+            LibsumoSimulator(session),
             comc_plan(spec.scenario),
             spec.scenario.params,
             ControllerConfig(
@@ -154,14 +148,14 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
                 stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
                 site=spec.site,
             ),
+            faults=spec.scenario.faults,
+            fault_seed=spec.seed,
         )
         while _running(session, spec.duration_s, end):
             session.step()
-            if link is not None:
-                link.deliver()
             controller.step()
         controller.close()
-        return SimResult(time.perf_counter() - t0, session.time_s, controller, link=link)
+        return SimResult(time.perf_counter() - t0, session.time_s, controller)
 
 
 def _running(session: SumoSession, demand_end_s: float, end_s: float) -> bool:
@@ -264,7 +258,6 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         **measure.read_statistics(folder / layout.STATISTICS_FILE),
         **_controller_outputs(result.controller, spec, folder, rows),
         **_meter_outputs(result.meter, folder, rows),
-        **(result.link.summary() if result.link is not None else {}),
         "wall_s": round(result.wall_s, 3),
         "sumo_version": identity["sumo_version"],
         "package_version": identity["package_version"],

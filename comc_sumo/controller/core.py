@@ -39,6 +39,7 @@ from comc_sumo.controller.state import (
 )
 from comc_sumo.controller.strategy import DEFAULT_STRATEGY, Strategy, strategy_named
 from comc_sumo.errors import ParameterError
+from comc_sumo.faults import NO_FAULTS, FaultSettings, FaultyLink
 from comc_sumo.params import KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, ModelParams
 from comc_sumo.plan import Plan
 from comc_sumo.site import STUDY, Site
@@ -106,7 +107,11 @@ class CoMCController:
         plan: Plan,
         params: ModelParams,
         config: ControllerConfig | None = None,
+        faults: FaultSettings = NO_FAULTS,
+        fault_seed: int = 0,
     ) -> None:
+        """``faults``: the link its commands reach the vehicles over (comc_sumo.faults; a
+        perfect one by default), drawn from ``fault_seed``."""
         self.sim, self.plan, self.params = sim, plan, params
         self.cfg = cfg = config or ControllerConfig()
         self.strategy = strategy_named(cfg.strategy)
@@ -127,7 +132,9 @@ class CoMCController:
             min_rho_cycle_time_s=cfg.min_rho_cycle_time_s,
             min_rho=cfg.min_rho,
         )
-        self.commands = Commands(sim, params, cfg.lc_assertive)
+        commands = Commands(sim, params, cfg.lc_assertive)
+        self.link = FaultyLink(commands, faults, fault_seed) if faults.any else None
+        self.commands = self.link or commands
         self.activation = make_activation(self.strategy.activation, plan, params.v_o_mps, cfg)
         self.recorder = Recorder(self.site)
         self.counters = Counters()
@@ -150,6 +157,8 @@ class CoMCController:
     # -- the per-step entry point ------------------------------------------------------------
     def step(self) -> None:
         t = self.sim.time_s
+        if self.link is not None:
+            self.link.deliver()  # messages whose delay has run out
         self.planner.observe_step(t, self.sim)
         self.activation.observe_step(t, self.sim)
         self._admit()
@@ -369,6 +378,7 @@ class CoMCController:
             "plan_changes": sum(r["action"] == "changed" for r in log),
             "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
             **self.activation.summary(self._t_end),
+            **(self.link.summary() if self.link is not None else {}),
         }
 
 
