@@ -2,7 +2,8 @@
 
 ``[faults]`` in a scenario file (all off by default):
 
-* ``command_delay_s``: every command reaches its vehicle this much later (V2I latency);
+* ``command_delay_s``: every command reaches its vehicle this much later (V2I latency),
+  applied at the first step at or after it is due (a delay shorter than a step takes one);
 * ``command_loss``: each command message is lost with this probability (the vehicle keeps
   its previous command; the controller learns it only from what it observes);
 * ``noncompliant``: each facilitating vehicle or platoon member ignores the controller with
@@ -85,7 +86,7 @@ class FaultyLink:
         self.noncompliant: set[str] = set()
         self._queue: list[tuple[float, int, str, tuple]] = []
         self._order = itertools.count()
-        self.counts = {"sent": 0, "lost": 0, "ignored": 0, "delayed": 0}
+        self.counts = {"sent": 0, "lost": 0, "ignored": 0, "delayed": 0, "undelivered": 0}
 
     # -- infrastructure and bookkeeping: not messages to vehicles ---------------------------
     def ban_right_changes(self, lanes):
@@ -162,6 +163,8 @@ class FaultyLink:
             veh = args[0].veh if name == "hand_back" else args[0]
             if sim.state(veh) is not None:
                 getattr(self._commands, name)(*args)
+            else:
+                self.counts["undelivered"] += 1
 
     def summary(self) -> dict:
         return {
@@ -169,5 +172,8 @@ class FaultyLink:
             "fault_messages_lost": self.counts["lost"],
             "fault_messages_ignored": self.counts["ignored"],
             "fault_messages_delayed": self.counts["delayed"],
+            # delayed messages whose vehicle was gone (or teleporting) when they came due, and
+            # those still on their way when the run ended
+            "fault_messages_undelivered": self.counts["undelivered"] + len(self._queue),
             "fault_noncompliant_vehicles": len(self.noncompliant),
         }

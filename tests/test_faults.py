@@ -47,6 +47,11 @@ def test_a_delayed_message_arrives_after_the_delay_in_order():
     sim.time_s = 1.0
     link.deliver()
     assert [c[2] for c in speeds(sim)] == [10.0, 12.0]
+    link.steer("gone", 5.0)  # a vehicle that has left by the time it comes due
+    sim.time_s = 2.0
+    link.deliver()
+    link.steer("a", 14.0)  # still on its way when the run ends
+    assert link.summary()["fault_messages_undelivered"] == 2
 
 
 def test_a_message_is_lost_whole():
