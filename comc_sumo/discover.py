@@ -36,6 +36,7 @@ from comc_sumo import site as site_mod
 from comc_sumo.params import KMH_PER_MPS, is_number
 from comc_sumo.site import (
     BANNED_CHANGE_CLASSES,
+    BOUNDARY_EPS_M,
     LANES,
     SECTION_M,
     Section,
@@ -46,7 +47,7 @@ from comc_sumo.site import (
 
 NET_KEYS = ("name", "net_file", "ramp_edge", "merge_point", "mainline_edges", "wp_to_mp_m")
 MIN_SPLIT_M = 1.0  # no section shorter than this: a boundary that close to a node is the node
-CUT_TOLERANCE_M = 0.05  # a derived boundary this close to its target is at it
+LENGTH_TOLERANCE_M = 0.05  # cutting may change a length by rounding, never by more
 DERIVE_FORMAT = 2  # bump when the derivation changes: cached networks of another are redone
 JOINED, SPLIT, FINAL = "joined", "split", "site"
 ENTRY_FILE = "entry.json"  # a cache entry's record of its network's digest
@@ -430,10 +431,11 @@ def derive(
     with tempfile.TemporaryDirectory() as tmp:
         keep = (*user.mainline, *user.ramp)
         joined = _build(_plain(net_file, Path(tmp) / JOINED, keep=keep), Path(tmp) / "j.net.xml")
-        found = find(read_net(joined), Hints(), where)  # cropped to the site: one merge
+        jnet = read_net(joined)
+        found = find(jnet, Hints(), where)  # cropped to the site: one merge
         rough = site_of(found, name, wp_to_mp_m)
         site_mod.check_geometry(rough, where)  # a length the network lacks, said as such
-        sectioned = _sectioned(joined, found, Path(tmp), rough)
+        sectioned = _sectioned(joined, jnet, found, Path(tmp), rough)
         _check_cuts(sectioned, rough, where)
         files = _plain(sectioned.net_file, Path(tmp) / FINAL)
         _add_static_ban(files["edg"], sectioned)
@@ -442,10 +444,10 @@ def derive(
     return dataclasses.replace(site, note=user.note)  # the user's network says why
 
 
-def _sectioned(joined: Path, found: Found, tmp: Path, rough: Site) -> Site:
-    """The joined network cut into sections (the static ban still to come)."""
+def _sectioned(joined: Path, jnet, found: Found, tmp: Path, rough: Site) -> Site:
+    """The joined network (``jnet``, as read) cut into sections (the static ban to come)."""
     files = _plain(joined, tmp / SPLIT)
-    _add_splits(files, split_positions(cut_targets(rough, found), found, read_net(joined)))
+    _add_splits(files, split_positions(cut_targets(rough, found), found, jnet))
     split = _build(files, tmp / f"{SPLIT}.net.xml")
     return site_of(find(read_net(split), Hints(), rough.name), rough.name, None, split)
 
@@ -460,7 +462,7 @@ def _check_cuts(site: Site, rough: Site, where: str) -> None:
     """Cutting kept every length, and EM and the static ban's start are section boundaries
     (the bans end there)."""
     for key in ("upstream_m", "merge_area_m", "downstream_m"):
-        if abs(getattr(site, key) - getattr(rough, key)) > CUT_TOLERANCE_M:
+        if abs(getattr(site, key) - getattr(rough, key)) > LENGTH_TOLERANCE_M:
             raise SiteError(
                 f"{where}: cutting the mainline into sections changed its {key} from "
                 f"{getattr(rough, key):.1f} to {getattr(site, key):.1f} m: {_JUNCTIONS_MOVE}"
@@ -468,7 +470,7 @@ def _check_cuts(site: Site, rough: Site, where: str) -> None:
     starts = [s.x0 for s in site.sections]
     for what, x in (("EM", site.em_x), ("the static ban's start", site.static_ban_start_x)):
         miss = min(abs(x0 - x) for x0 in starts)
-        if miss > CUT_TOLERANCE_M:
+        if miss > BOUNDARY_EPS_M:  # as near as the bans take it to be at the point
             raise SiteError(
                 f"{where}: the derived sections miss {what} (x = {x:.1f} m) by {miss:.2f} m: "
                 f"{_JUNCTIONS_MOVE}"
@@ -495,9 +497,7 @@ def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where
         )
     net_file = _net_path(table["net_file"], scenario_dir, where)
     hints = _hints(table, where)
-    name = table.get("name", net_file.name.split(".")[0])
-    if not isinstance(name, str) or not name.strip():
-        raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
+    name = site_mod.site_name(table.get("name", net_file.name.split(".")[0]), where)
     wp = table.get("wp_to_mp_m")
     if wp is not None and not (is_number(wp) and wp > 0):
         raise SiteError(f"{where}: site.wp_to_mp_m = {wp!r} must be metres > 0")
@@ -507,11 +507,11 @@ def site_from_network(table: Mapping[str, Any], scenario_dir: Path | None, where
     try:
         if not _entry_ok(folder):
             _set_aside(folder)  # damaged or of an older layout: derived again
-            _derive_into(folder, net_file, hints, name.strip())
+            _derive_into(folder, net_file, hints, name)
             if not _entry_ok(folder):
                 raise SiteError(f"the cache entry {folder} cannot be written: delete it")
         found = find(read_net(final), Hints(), where)
-        site = site_of(found, name.strip(), None if wp is None else float(wp), final, key)
+        site = site_of(found, name, None if wp is None else float(wp), final, key)
         return dataclasses.replace(site, note=_entry(folder).get("note", ""))
     except SiteError as exc:
         text = str(exc)

@@ -65,7 +65,7 @@ class FaultSettings:
             )
         try:
             return cls(**table)
-        except (ParameterError, TypeError) as exc:
+        except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
 
 

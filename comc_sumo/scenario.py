@@ -39,7 +39,7 @@ from typing import Any
 from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.faults import NO_FAULTS, FaultSettings
 from comc_sumo.metering import AlineaSettings
-from comc_sumo.params import KMH_PER_MPS, ModelParams, is_number
+from comc_sumo.params import KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
 from comc_sumo.plan import Plan, PlanResult, solve_plan
 from comc_sumo.site import STUDY, Site, check_geometry, check_holds, site_from_table
@@ -328,8 +328,6 @@ def _site(data: Mapping[str, Any], where: str, source: Path | None) -> Site:
 
 def _check_site_holds(scenario: Scenario) -> None:
     """The scenario's own site holds its plan (WP run-up, queue, control segment)."""
-    from comc_sumo.controller import ControllerConfig  # the controller's launch rate
-
     where = str(scenario.source) if scenario.source is not None else scenario.name
     try:
         plan = scenario.plan()
@@ -344,7 +342,7 @@ def _check_site_holds(scenario: Scenario) -> None:
             scenario.site,
             plan.d_m,
             plan.v_c_kmh,
-            ControllerConfig().launch_accel_fraction * params.a_max_mps2,
+            LAUNCH_ACCEL_FRACTION * params.a_max_mps2,
             params.n_max * (vehicle.length_m + vehicle.min_gap_m),
             stop_m,
         )

@@ -12,6 +12,7 @@ import dataclasses
 import json
 import os
 import shutil
+import tempfile
 import time
 import traceback
 from dataclasses import dataclass
@@ -38,9 +39,10 @@ def _network(where: site.Site, metered: bool, folder: Path) -> Path:
     """The run's copy of the site's network: the shipped one (the study's site), or built
     for the run's own site with netconvert."""
     shipped = where.shipped_net(metered)
-    if shipped is None:
-        built = site.build_network(where, folder, metered=metered, stem="site.build")
-        return built.replace(folder / layout.NET_FILE)
+    if shipped is None:  # its plain-XML sources stay out of the run folder
+        with tempfile.TemporaryDirectory() as tmp:
+            built = site.build_network(where, Path(tmp), metered=metered)
+            return shutil.copyfile(built, folder / layout.NET_FILE)
     if not shipped.is_file() and where.net_file is not None:
         raise ComcError(
             f"the derived network {shipped} of site {where.name!r} is missing (its cache was "

@@ -311,14 +311,20 @@ def site_from_table(table: Mapping[str, Any], where: str) -> Site:
         raise SiteError(
             f"{where}: site.lanes = {lanes!r}: give a mainline of {LANES[0]} to {LANES[-1]} lanes"
         )
-    if not isinstance(name, str) or not name.strip():
-        raise SiteError(f"{where}: site.name = {name!r} must be a non-empty string")
+    name = site_name(name, where)
     for key, v in values.items():
         if not (is_number(v) and 0 < v <= MAX_LENGTH_M):
             raise SiteError(f"{where}: site.{key} = {v!r} must be metres in (0, {MAX_LENGTH_M:g}]")
-    site = Site(name=name.strip(), lanes=lanes, **{k: float(v) for k, v in values.items()})
+    site = Site(name=name, lanes=lanes, **{k: float(v) for k, v in values.items()})
     check_geometry(site, where)
     return site
+
+
+def site_name(value: object, where: str) -> str:
+    """A [site] table's name: a non-empty string, without surrounding blanks."""
+    if not isinstance(value, str) or not value.strip():
+        raise SiteError(f"{where}: site.name = {value!r} must be a non-empty string")
+    return value.strip()
 
 
 def check_geometry(site: Site, where: str) -> None:
