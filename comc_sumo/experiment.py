@@ -14,6 +14,7 @@ from pathlib import Path
 
 from comc_sumo import layout
 from comc_sumo.cases import Case
+from comc_sumo.controller.core import CONTROLLER_REVISION
 from comc_sumo.errors import ParameterError
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.scenario import Scenario
@@ -116,16 +117,18 @@ class RunSpec:
             for f in dataclasses.fields(self)
             if f.name not in ("scenario", "case", "seed")
         }
-        meter = {}
+        case_settings = {}
         if self.case.is_metered:  # the meter's settings, o_target as it will run
-            meter = {"meter": digest(dataclasses.asdict(self.meter_settings()))}
+            case_settings = {"meter": digest(dataclasses.asdict(self.meter_settings()))}
+        if self.case.is_controlled:
+            case_settings = {"controller_revision": CONTROLLER_REVISION}
         return {
             "scenario": self.scenario.name,
             "scenario_digest": scenario_digest(self.scenario),
             "case": self.case.label,
             "seed": int(self.seed),
             **settings,
-            **meter,
+            **case_settings,
             "package_version": package_version(),
             "sumo_version": sumo_version(),
         }

@@ -131,6 +131,14 @@ class FaultyLink:
     def steer(self, veh: str, speed_mps: float) -> None:
         self._send(veh, "steer", (veh, speed_mps))
 
+    def hold_merge(self, veh: str) -> int:
+        before = self._commands.sim.lane_change_mode(veh)  # read, whatever reaches it
+        self._send(veh, "hold_merge", (veh,))
+        return before
+
+    def allow_merge(self, veh: str, lc_mode: int) -> None:
+        self._send(veh, "allow_merge", (veh, lc_mode))
+
     def hand_back(self, m) -> None:
         self._send(m.veh, "hand_back", (m,))
 

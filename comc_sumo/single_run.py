@@ -149,6 +149,7 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
                 strategy=spec.case.strategy,
                 stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
                 site=spec.site,
+                lanechange_duration_s=spec.lanechange_duration_s,
             ),
             faults=spec.scenario.faults,
             fault_seed=spec.seed,

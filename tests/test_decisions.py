@@ -185,10 +185,12 @@ def test_merged_in_gap_is_defined_by_the_gap_not_by_the_leaders_identity():
 
 def test_member_status():
     end = site.STUDY.merge_end_x
-    assert dec.member_status(True, True, 2100.0, end) is dec.MemberStatus.MERGED
-    assert dec.member_status(True, False, end - 10, end) is dec.MemberStatus.STUCK
-    assert dec.member_status(True, False, end - 20, end) is dec.MemberStatus.DRIVING
-    assert dec.member_status(False, False, 1900.0, end) is dec.MemberStatus.DRIVING
+    assert dec.member_status(True, True, 2100.0, 20.0, end) is dec.MemberStatus.MERGED
+    assert dec.member_status(True, False, end - 10, 20.0, end) is dec.MemberStatus.STUCK
+    assert dec.member_status(True, False, end - 20, 20.0, end) is dec.MemberStatus.DRIVING
+    # standing on the acceleration lane (behind one stuck at its end): failed too
+    assert dec.member_status(True, False, end - 40, 0.5, end) is dec.MemberStatus.STUCK
+    assert dec.member_status(False, False, 1900.0, 0.0, end) is dec.MemberStatus.DRIVING
 
 
 def test_nearest_behind_skips_the_vehicle_itself():
@@ -359,3 +361,97 @@ def test_end_of_run_ends_the_cycle_cleanly():
     c = ctl.cycles[-1]
     assert ctl.cycle is None and c.outcome is Outcome.ABORTED
     assert c.reason == Abort.END_OF_RUN.value
+
+
+# -- the merge guard --------------------------------------------------------------------------
+
+V = 20.0  # m/s: a member on the acceleration lane
+NEED_M = 0.5 * V  # a 0.5-s bumper gap at V
+
+
+def test_nearest_ahead_counts_a_vehicle_alongside_as_ahead():
+    rows = [("a", 100.0, 30.0), ("me", 120.0, 30.0), ("b", 120.0, 29.0), ("c", 130.0, 1.0)]
+    assert dec.nearest_ahead(rows, 120.0, exclude="me") == ("b", 120.0, 29.0)
+    assert dec.nearest_ahead(rows, 131.0, exclude="me") is None
+
+
+@pytest.mark.parametrize(
+    ("gap_m", "leader_speed", "ahead_s", "ok"),
+    [
+        (NEED_M, V, 0.0, True),  # exactly the minimum
+        (NEED_M - 0.01, V, 0.0, False),
+        (NEED_M + 4.9, V - 2.0, 2.5, False),  # closing 2 m/s for 2.5 s: 5 m
+        (NEED_M + 5.1, V - 2.0, 2.5, True),
+        (NEED_M - 0.01, V + 5.0, 2.5, False),  # a leader pulling away is not close enough yet
+    ],
+)
+def test_merge_clear_on_the_leader_side(gap_m, leader_speed, ahead_s, ok):
+    leader = dec.Neighbour("L", gap_m, leader_speed)
+    assert dec.merge_clear(V, leader, None, ahead_s, 0.5) == (ok, True)
+
+
+def test_merge_clear_on_the_follower_side_counts_in_the_followers_speed():
+    # a follower at 30 m/s needs 15 m; it closes 10 m/s on the member
+    assert dec.merge_clear(V, None, dec.Neighbour("F", 15.0, 30.0), 0.0, 0.5) == (True, True)
+    assert dec.merge_clear(V, None, dec.Neighbour("F", 14.9, 30.0), 0.0, 0.5) == (True, False)
+    assert dec.merge_clear(V, None, dec.Neighbour("F", 15.0, 30.0), 0.1, 0.5) == (True, False)
+    assert dec.merge_clear(V, None, None, 2.5, 0.5) == (True, True)
+
+
+def test_a_held_member_drops_back_behind_a_close_leader_only():
+    close = dec.Neighbour("L", 2.0, 18.0)  # 10 m needed: 8 m missing, opened within 2 s
+    assert dec.held_speed(V, close, False, NEED_M, 2.0) == 18.0 - 4.0
+    assert dec.held_speed(V, close, True, NEED_M, 2.0) == V
+    assert dec.held_speed(10.0, close, False, NEED_M, 2.0) == 10.0  # slower anyway
+    assert dec.held_speed(V, dec.Neighbour("L", -3.0, 2.0), False, NEED_M, 2.0) == 0.0
+
+
+def _released():
+    """A cycle of 2C just released."""
+    ctl, sim = queued_controller()
+    sim.time_s = _release_time(ctl) + 0.05
+    ctl.step()
+    assert ctl.cycle.phase is Phase.RELEASED
+    return ctl, sim
+
+
+def _on_acceleration_lane(sim, veh, x, speed):
+    s = site.STUDY.section_at(x)
+    assert s.is_merge_area
+    sim.put(veh, s.edge_id, 0, x - s.x0, speed)
+
+
+def test_the_guard_holds_a_member_behind_a_close_leader_and_lets_it_go_when_the_gap_holds():
+    ctl, sim = _released()
+    m = ctl.cycle.members[0]
+    x = site.STUDY.mp_x + 30.0
+    sim.time_s = m.t_due_mp + 30.0 / P.v_c_mps + 3.0  # its trajectory is ahead: it would speed up
+    _on_acceleration_lane(sim, "r0", x, V)
+    sim.put_mainline("m", x + PARAMS.length_m + 4.0, V - 2.0)  # 0.2 s ahead, slower
+    sim.commands.clear()
+    ctl.step()
+    assert ("lc_mode", "r0", 0) in sim.commands and m.merge_holds == 1
+    need_m = (ControllerConfig().min_merge_time_gap_s + dec.MERGE_GUARD_MARGIN_S) * V
+    v_held = V - 2.0 - (need_m - 4.0) / ControllerConfig().tracking_tau_s
+    assert ("speed", "r0", pytest.approx(v_held)) in sim.commands
+    sim.put_mainline("m", x + PARAMS.length_m + 40.0, V - 2.0)  # 2 s ahead now
+    sim.commands.clear()
+    ctl.step()
+    assert ("lc_mode", "r0", 1621) in sim.commands and m.lc_mode_held is None
+    assert not any(row[0] == "lc_mode" and row[1] != "r0" for row in sim.commands)
+
+
+def test_a_member_held_to_the_end_of_the_acceleration_lane_fails_with_its_lane_changes_back():
+    ctl, sim = _released()
+    x = site.STUDY.mp_x + 30.0
+    _on_acceleration_lane(sim, "r0", x, V)
+    sim.put_mainline("m", x - 5.0, V + 5.0)  # alongside behind, closing: no room
+    ctl.step()
+    m = ctl.cycle.members[0]
+    assert m.lc_mode_held == 1621
+    end = site.STUDY.merge_end_x - dec.ACCEL_LANE_END_MARGIN_M + 1.0
+    _on_acceleration_lane(sim, "r0", end, 0.0)
+    sim.commands.clear()
+    ctl.step()
+    assert m.failed and not m.merged
+    assert ("lc_mode", "r0", 1621) in sim.commands and ("speed", "r0", -1) in sim.commands

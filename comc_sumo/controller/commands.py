@@ -1,8 +1,8 @@
 """Everything the controller tells the simulation, in one place.
 
 Each method is one of the controller's commands (queue, let go, take F, ban, launch, steer,
-hand back, release F, lift the ban); it sends the simulator calls in the order they must come
-and never decides anything. Human-driven vehicles never reach this class.
+hold or allow a merge, hand back, release F, lift the ban); it sends the simulator calls in
+the order they must come and never decides anything. Human-driven vehicles never reach this class.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from comc_sumo.params import ModelParams
 from comc_sumo.site import BANNED_CHANGE_CLASSES, Site
 from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
-NO_LANE_CHANGES = 0  # lane-change mode 0: no changes at all: F keeps its lane for the whole cycle
+# lane-change mode 0: no changes at all (F for its whole cycle, a member the guard holds)
+NO_LANE_CHANGES = 0
 
 
 class Commands:
@@ -96,8 +97,19 @@ class Commands:
         """Hold this speed next step; SUMO's safety checks stay on."""
         self.sim.command_speed(veh, speed_mps)
 
+    def hold_merge(self, veh: str) -> int:
+        """A member stays on the acceleration lane for now; returns its lane-change mode."""
+        before = self.sim.lane_change_mode(veh)
+        self.sim.set_lane_change_mode(veh, NO_LANE_CHANGES)
+        return before
+
+    def allow_merge(self, veh: str, lc_mode: int) -> None:
+        self.sim.set_lane_change_mode(veh, lc_mode)
+
     def hand_back(self, m: Member) -> None:
         """A member gets its own speed, speed factor, acceleration and lane changing back."""
+        if m.lc_mode_held is not None:
+            self.sim.set_lane_change_mode(m.veh, m.lc_mode_held)
         self.sim.release_speed(m.veh)
         self.sim.set_speed_factor(m.veh, 1.0)
         self.sim.set_accel(m.veh, m.accel_before)

@@ -47,6 +47,10 @@ from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
 
 Queue = list[tuple[str, VehicleState]]
 
+# A controlled run's identity carries this: it moves whenever the controller's behaviour does
+# within one package version, so older CoMC runs are simulated again (2: the merge guard).
+CONTROLLER_REVISION = 2
+
 
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -57,7 +61,9 @@ class ControllerConfig:
     speed_change_rate_mps2: float = 1.5  # F's comfortable deceleration to v_C
     tracking_tau_s: float = 2.0  # time constant of the position feedback
     lc_assertive: float = 1.3  # members take the last slot, exactly h_C ahead of F
-    min_merge_time_gap_s: float = 0.5  # a tighter cut-in is a failed merge
+    min_merge_time_gap_s: float = 0.5  # a tighter cut-in is a failed merge, and is not made
+    # SUMO's --lanechange.duration: the merge guard predicts the gaps half-way through
+    lanechange_duration_s: float = 0.0
     # L's speed drifts between request and release: a margin at appointment keeps the
     # release from being cut to fewer vehicles for a few hundredths of a second
     appointment_margin_s: float = 0.3

@@ -35,6 +35,9 @@ ARRIVAL_MARGIN_S = 2.0  # a member counted before it stops must be at rest this 
 LATE_LAUNCH_S = 1.0  # a member not at rest this long after its launch time waits for the next cycle
 ADAPT_DEADBAND_S = 0.1  # F is slowed further when it would reach MP this much too early
 F_FLOOR_FRACTION = 0.5  # an adapting F slows to no less than this share of v_C
+# the merge guard (docs/design.md#the-merge-guard)
+MERGE_GUARD_MARGIN_S = 0.1  # a member merges only into a predicted gap this much above the minimum
+MERGE_GUARD_REACH_M = 100.0  # outer-lane neighbours are looked for this far either side
 
 
 @dataclass(frozen=True)
@@ -359,16 +362,23 @@ def due_times(t_f_pred: float, k_rel: int, h_c_s: float) -> list[float]:
 class MemberStatus(Enum):
     DRIVING = "driving"  # still on the ramp or the acceleration lane
     MERGED = "merged"  # on a mainline lane
-    STUCK = "stuck"  # at the acceleration lane's end: failed
+    STUCK = "stuck"  # at the acceleration lane's end, or standing on it: failed
 
 
 def member_status(
-    on_mainline_section: bool, on_through_lane: bool, x: float | None, merge_end_x: float
+    on_mainline_section: bool,
+    on_through_lane: bool,
+    x: float | None,
+    speed_mps: float,
+    merge_end_x: float,
 ) -> MemberStatus:
-    """A released member's situation this step."""
+    """A released member's situation this step. A member standing on the acceleration lane
+    (behind one stuck at its end) has left its trajectory for good."""
     if on_mainline_section and on_through_lane:
         return MemberStatus.MERGED
-    if on_mainline_section and x > merge_end_x - ACCEL_LANE_END_MARGIN_M:
+    if on_mainline_section and (
+        x > merge_end_x - ACCEL_LANE_END_MARGIN_M or speed_mps < QUEUE_SPEED_MPS
+    ):
         return MemberStatus.STUCK
     return MemberStatus.DRIVING
 
@@ -382,6 +392,62 @@ def nearest_behind(
         if other != exclude and x_o < x and (best is None or x_o > best[1]):
             best = (other, x_o, speed)
     return best
+
+
+def nearest_ahead(
+    others: Iterable[tuple[str, float, float]], x: float, exclude: str
+) -> tuple[str, float, float] | None:
+    """Of (id, x, speed) rows, the one nearest at or ahead of x (the first of equals): a
+    vehicle alongside counts as ahead."""
+    flipped = ((other, -x_o, speed) for other, x_o, speed in others)
+    best = nearest_behind(flipped, -x + SLOT_EPS, exclude)
+    return None if best is None else (best[0], -best[1], best[2])
+
+
+@dataclass(frozen=True)
+class Neighbour:
+    """A vehicle next to a member on the lane it merges into."""
+
+    veh: str
+    gap_m: float  # bumper to bumper
+    speed_mps: float
+
+
+def merge_clear(
+    speed_mps: float,
+    leader: Neighbour | None,
+    follower: Neighbour | None,
+    ahead_s: float,
+    min_time_gap_s: float,
+) -> tuple[bool, bool]:
+    """Whether a member may change onto the outer lane now: (leader side ok, follower side ok).
+
+    Each side's bumper time gap, measured as a merge is (the leader's over the member's speed,
+    the follower's over the follower's), must hold ``min_time_gap_s`` now and ``ahead_s`` from
+    now at today's speeds: the lane index flips half-way through a lane change that takes
+    2 ``ahead_s`` (0 for instantaneous changes)."""
+    v = max(speed_mps, MIN_SPEED_MPS)
+
+    def holds(gap_m: float, closing_mps: float, over_mps: float) -> bool:
+        worst_m = min(gap_m, gap_m - closing_mps * ahead_s)
+        return worst_m >= min_time_gap_s * max(over_mps, MIN_SPEED_MPS)
+
+    ok_leader = leader is None or holds(leader.gap_m, v - leader.speed_mps, v)
+    ok_follower = follower is None or holds(
+        follower.gap_m, follower.speed_mps - v, follower.speed_mps
+    )
+    return ok_leader, ok_follower
+
+
+def held_speed(
+    v_track_mps: float, leader: Neighbour | None, leader_ok: bool, need_m: float, tau_s: float
+) -> float:
+    """A held member drops back behind a leader too close to merge behind, opening the
+    missing ``need_m - gap`` within about ``tau_s``; else it keeps its trajectory."""
+    if leader_ok or leader is None:
+        return v_track_mps
+    opening_mps = max(need_m - leader.gap_m, 0.0) / tau_s
+    return min(v_track_mps, max(leader.speed_mps - opening_mps, 0.0))
 
 
 def merged_in_gap(

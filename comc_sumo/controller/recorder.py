@@ -125,6 +125,7 @@ def member_table(cycles: Sequence[Cycle]) -> pd.DataFrame:
             "gap_follower_s": m.gap_follower_s,
             "in_gap": m.in_gap,
             "failed": m.failed,
+            "merge_holds": m.merge_holds,
         }
         for c in cycles
         for m in c.members
@@ -146,6 +147,9 @@ def cycle_summary(cycles: Sequence[Cycle], counters: Counters) -> dict:
         "min_merge_time_gap_s": _min_gap(members),
         "members_deferred": sum(c.deferred for c in cycles),
         "f_adaptations": sum(c.f_adaptations for c in cycles),
+        # members the merge guard held on the acceleration lane, and of them how many failed
+        "members_held": sum(m.merge_holds > 0 for m in members),
+        "members_held_failed": sum(m.merge_holds > 0 and m.failed for m in members),
         "flushed_after_demand": counters.flushed,
         "blocked_requests": counters.blocked_requests,
         "short_runs_let_go": counters.short_runs_let_go,

@@ -233,7 +233,11 @@ class CycleRunner:
             x = self.site.mainline_x(st.edge, st.pos_m)
             on_main = section is not None
             status = dec.member_status(
-                on_main, on_main and st.lane >= section.outer_lane, x, self.site.merge_end_x
+                on_main,
+                on_main and st.lane >= section.outer_lane,
+                x,
+                st.speed_mps,
+                self.site.merge_end_x,
             )
             if status is dec.MemberStatus.MERGED:
                 self._record_merge(c, m, t, x)
@@ -244,6 +248,8 @@ class CycleRunner:
             else:
                 v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
                 v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
+                if on_main:  # on the acceleration lane: merge only where the gap holds
+                    v = self._guard_merge(m, st, x, v)
                 self.commands.steer(m.veh, v)
         if c.pending:  # after the members: a member launched now is watched from next step
             self._launch_pending(c, t, shift)
@@ -274,16 +280,42 @@ class CycleRunner:
         )
         self.commands.hand_back(m)
 
+    def _guard_merge(self, m: Member, st: VehicleState, x: float, v_track: float) -> float:
+        """Hold a member on the acceleration lane while its merge would be tighter than the
+        minimum (it drops back behind a close leader); returns the speed to command."""
+        reach = dec.MERGE_GUARD_REACH_M
+        rows = self._outer_lane_rows(x - reach, x + reach)
+        length = self.params.length_m
+        ahead = dec.nearest_ahead(rows, x, exclude=m.veh)
+        behind = dec.nearest_behind(rows, x, exclude=m.veh)
+        leader = ahead and dec.Neighbour(ahead[0], ahead[1] - length - x, ahead[2])
+        follower = behind and dec.Neighbour(behind[0], x - length - behind[1], behind[2])
+        min_gap_s = self.cfg.min_merge_time_gap_s + dec.MERGE_GUARD_MARGIN_S
+        ok_leader, ok_follower = dec.merge_clear(
+            st.speed_mps, leader, follower, self.cfg.lanechange_duration_s / 2, min_gap_s
+        )
+        if not (ok_leader and ok_follower) and m.lc_mode_held is None:
+            m.lc_mode_held = self.commands.hold_merge(m.veh)
+            m.merge_holds += 1
+        elif ok_leader and ok_follower and m.lc_mode_held is not None:
+            self.commands.allow_merge(m.veh, m.lc_mode_held)
+            m.lc_mode_held = None
+        need_m = min_gap_s * st.speed_mps
+        return dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
+
+    def _outer_lane_rows(self, x0: float, x1: float) -> list[tuple[str, float, float]]:
+        """(id, x, speed) of every vehicle on the outer mainline lane between x0 and x1."""
+        return [
+            (other, s.x0 + st.pos_m, st.speed_mps)
+            for s in self.site.sections_overlapping(x0, x1)
+            for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
+        ]
+
     def _outer_lane_follower(
         self, veh: str, x: float, range_m: float
     ) -> tuple[str, float, float] | None:
         """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
-        rows = [
-            (other, s.x0 + st.pos_m, st.speed_mps)
-            for s in self.site.sections_overlapping(x - range_m, x)
-            for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
-        ]
-        best = dec.nearest_behind(rows, x, exclude=veh)
+        best = dec.nearest_behind(self._outer_lane_rows(x - range_m, x), x, exclude=veh)
         if best is None:
             return None
         return best[0], x - self.params.length_m - best[1], best[2]

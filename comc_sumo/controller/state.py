@@ -119,6 +119,9 @@ class Member:
     gap_follower_s: float = math.nan
     in_gap: bool = False
     accel_before: float = math.nan
+    # the merge guard: its lane-change mode while held on the acceleration lane (None: free)
+    lc_mode_held: int | None = None
+    merge_holds: int = 0  # how often the guard held it
 
     @property
     def settled(self) -> bool:
