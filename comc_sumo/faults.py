@@ -84,6 +84,10 @@ class FaultyLink:
         self._loss_rng = np.random.default_rng(loss)
         self._compliance_rng = np.random.default_rng(compliance)
         self.noncompliant: set[str] = set()
+        self._drawn: set[str] = set()  # compliance is drawn once per vehicle
+        # vehicles whose last delivered message put them under command (None: released)
+        self._commanded: dict[str, bool] = {}
+        self.left_under_command = 0
         self._queue: list[tuple[float, int, str, tuple]] = []
         self._order = itertools.count()
         self.counts = {"sent": 0, "lost": 0, "ignored": 0, "delayed": 0, "undelivered": 0}
@@ -145,8 +149,10 @@ class FaultyLink:
     # -- the link ---------------------------------------------------------------------------
     def _draw_compliance(self, veh: str) -> None:
         p = self.faults.noncompliant
-        if p and veh not in self.noncompliant and self._compliance_rng.random() < p:
-            self.noncompliant.add(veh)
+        if p and veh not in self._drawn:
+            self._drawn.add(veh)
+            if self._compliance_rng.random() < p:
+                self.noncompliant.add(veh)
 
     def _send(self, veh: str, name: str, args: tuple, *, obeyed_anyway: bool = False) -> None:
         self.counts["sent"] += 1
@@ -161,18 +167,29 @@ class FaultyLink:
             due = self._commands.sim.time_s + self.faults.command_delay_s
             heapq.heappush(self._queue, (due, next(self._order), name, args))
             return
+        self._apply(name, args)
+
+    def _apply(self, name: str, args: tuple) -> None:
+        """The message reaches its vehicle: it is under command until a releasing one does."""
         getattr(self._commands, name)(*args)
+        self._commanded[_vehicle(name, args)] = name not in RELEASING
 
     def deliver(self) -> None:
         """Apply the delayed messages that are due (a vehicle gone by then gets nothing)."""
         sim = self._commands.sim
         while self._queue and self._queue[0][0] <= sim.time_s + 1e-9:
             _, _, name, args = heapq.heappop(self._queue)
-            veh = args[0].veh if name == "hand_back" else args[0]
-            if sim.state(veh) is not None:
-                getattr(self._commands, name)(*args)
+            if sim.state(_vehicle(name, args)) is not None:
+                self._apply(name, args)
             else:
                 self.counts["undelivered"] += 1
+
+    def close(self) -> None:
+        """At the run's end: count the vehicles that left the network still under command."""
+        sim = self._commands.sim
+        self.left_under_command = sum(
+            on and sim.state(veh) is None for veh, on in self._commanded.items()
+        )
 
     def summary(self) -> dict:
         return {
@@ -184,4 +201,13 @@ class FaultyLink:
             # those still on their way when the run ended
             "fault_messages_undelivered": self.counts["undelivered"] + len(self._queue),
             "fault_noncompliant_vehicles": len(self.noncompliant),
+            # the controller's failure to release: none may leave the network commanded
+            "fault_left_under_command": self.left_under_command,
         }
+
+
+RELEASING = ("let_go", "release_facilitating", "hand_back")  # messages that end a command
+
+
+def _vehicle(name: str, args: tuple) -> str:
+    return args[0].veh if name == "hand_back" else args[0]

@@ -7,8 +7,12 @@ the order they must come and never decides anything. Human-driven vehicles never
 
 from __future__ import annotations
 
+import heapq
+import itertools
 from collections.abc import Iterable, Sequence
 
+from comc_sumo.controller.decisions import TIME_EPS_S
+from comc_sumo.controller.detections import RELEASE_SENDS, RESEND_AFTER_S
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
@@ -120,3 +124,41 @@ class Commands:
 def ban_lanes(site: Site, x0: float, x1: float) -> Sequence[str]:
     """The inner lanes of every section overlapping [x0, x1]: where the ban applies."""
     return [s.lane_id(s.inner_lane) for s in site.sections_overlapping(x0, x1)]
+
+
+class RepeatedReleases:
+    """The controller's commands with the releasing ones ("hand back", "release F", "let go")
+    sent ``RELEASE_SENDS`` times, ``RESEND_AFTER_S`` apart, to a vehicle still in the network:
+    a lost one must not leave a vehicle under command. Each is harmless when repeated. Every
+    other command passes straight through (the same methods as :class:`Commands`)."""
+
+    def __init__(self, commands, sim: Simulator) -> None:
+        self._commands, self.sim = commands, sim
+        self._due: list[tuple[float, int, int, str, str, tuple]] = []  # a heap by due time
+        self._order = itertools.count()
+
+    def __getattr__(self, name: str):
+        return getattr(self._commands, name)
+
+    def hand_back(self, m: Member) -> None:
+        self._send("hand_back", m.veh, (m,))
+
+    def release_facilitating(self, f: str, lc_mode_before: int) -> None:
+        self._send("release_facilitating", f, (f, lc_mode_before))
+
+    def let_go(self, veh: str) -> None:
+        self._send("let_go", veh, (veh,))
+
+    def _send(self, name: str, veh: str, args: tuple, sends_left: int = RELEASE_SENDS) -> None:
+        getattr(self._commands, name)(*args)
+        if sends_left > 1:
+            due = self.sim.time_s + RESEND_AFTER_S
+            heapq.heappush(self._due, (due, next(self._order), sends_left - 1, name, veh, args))
+
+    def step(self) -> None:
+        """Send the repeats that are due, to vehicles still in the network."""
+        t = self.sim.time_s
+        while self._due and self._due[0][0] <= t + TIME_EPS_S:
+            _, _, left, name, veh, args = heapq.heappop(self._due)
+            if self.sim.state(veh) is not None:
+                self._send(name, veh, args, left)

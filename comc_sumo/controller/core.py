@@ -17,7 +17,7 @@ import pandas as pd
 
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import make_activation
-from comc_sumo.controller.commands import Commands, ban_lanes
+from comc_sumo.controller.commands import Commands, RepeatedReleases, ban_lanes
 from comc_sumo.controller.planner import make_planner
 from comc_sumo.controller.recorder import (
     Counters,
@@ -26,6 +26,7 @@ from comc_sumo.controller.recorder import (
     cycle_table,
     member_table,
 )
+from comc_sumo.controller.recovery import Recovery
 from comc_sumo.controller.running import CycleRunner
 from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import (
@@ -140,13 +141,14 @@ class CoMCController:
         )
         commands = Commands(sim, params, cfg.lc_assertive)
         self.link = FaultyLink(commands, faults, fault_seed) if faults.any else None
-        self.commands = self.link or commands
+        self.commands = RepeatedReleases(self.link or commands, sim)
         self.activation = make_activation(self.strategy.activation, plan, params.v_o_mps, cfg)
         self.recorder = Recorder(self.site)
         self.counters = Counters()
         self.cycle: Cycle | None = None
         self.cycles: list[Cycle] = []
         self.ramp = RampBook()
+        self.recovery = Recovery(self.commands, self.site, cfg.wp_pos_m, params.length_m, self.ramp)
         self.runner = CycleRunner(
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )
@@ -165,6 +167,7 @@ class CoMCController:
         t = self.sim.time_s
         if self.link is not None:
             self.link.deliver()  # messages whose delay has run out
+        self.commands.step()  # releasing messages sent again
         self.planner.observe_step(t, self.sim)
         self.activation.observe_step(t, self.sim)
         self._admit()
@@ -172,7 +175,9 @@ class CoMCController:
             # registration runs during cycles too, so a queue that moves up after a release
             # is counted and the next request can follow the previous cycle at once
             self._next_queue_check = t + self.cfg.queue_check_every_s
-            queue, blocked = self._queue()
+            ramp = self.sim.lane_states(self.site.ramp_lane)
+            self.recovery.check_ramp(t, ramp, self._launch_due())
+            queue, blocked = self._queue(ramp)
             if self.cycle is None:
                 if self.activation.update(t, self.sim):
                     if self.activation.ready(t, self.sim, self.active.v_c_mps):
@@ -191,6 +196,8 @@ class CoMCController:
             ending = Ending(Outcome.ABORTED, Abort.END_OF_RUN.value)
             self.runner.end(self.cycle, ending, self.sim.time_s)
             self.cycle = None
+        if self.link is not None:
+            self.link.close()
 
     # -- the ramp queue and requests ------------------------------------------------------
     def _admit(self) -> None:
@@ -205,11 +212,19 @@ class CoMCController:
                     self.ramp.released.add(veh)  # CoMC is off: it merges by itself
                 else:
                     self.commands.queue_at_wp(veh, self.site.ramp_edge, self.cfg.wp_pos_m)
+                    self.recovery.sent(veh, self.sim.time_s)
 
-    def _queue(self) -> tuple[Queue, bool]:
+    def _launch_due(self) -> dict[str, float]:
+        """The running cycle's members still to merge, and when each was to start."""
+        c = self.cycle
+        if c is None:
+            return {}
+        return {m.veh: max(m.ref.t0, m.t_launched) for m in c.members if not m.settled}
+
+    def _queue(self, ramp: list[tuple[str, VehicleState]]) -> tuple[Queue, bool]:
         """The registered queue head first, and whether a human driver closed it."""
         scan = dec.scan_queue(
-            self.sim.lane_states(self.site.ramp_lane),
+            ramp,
             self.cfg.wp_pos_m,
             self.ramp.registered,
             self.ramp.released,
@@ -384,6 +399,7 @@ class CoMCController:
             "plan_changes": sum(r["action"] == "changed" for r in log),
             "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
             **self.activation.summary(self._t_end),
+            **self.recovery.summary(),
             **(self.link.summary() if self.link is not None else {}),
         }
 

@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping
 
 from comc_sumo.controller import decisions as dec
+from comc_sumo.controller import detections as det
 from comc_sumo.controller.commands import Commands
 from comc_sumo.controller.recorder import Recorder
 from comc_sumo.controller.simulator import Simulator, VehicleState
@@ -52,6 +53,10 @@ class CycleRunner:
         if f_state is None:
             return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
         x_f = self.site.mainline_x(f_state.edge, f_state.pos_m)
+        if c.phase is Phase.FACILITATING:  # nobody launched yet: a cycle F spoils ends now
+            reason = self._f_not_following(c, t, x_f, f_state)
+            if reason is not None:
+                return self.end(c, Ending(Outcome.ABORTED, reason.value), t)
         self._note_crossings(c, t, states, x_f)
         t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
         if self.strategy.appointment.adapts_facilitating:
@@ -66,6 +71,15 @@ class CycleRunner:
             self._next_trace = t + self.cfg.trace_every_s
             self.recorder.record_trace(c, t, states)
         return True
+
+    def _f_not_following(self, c: Cycle, t: float, x_f: float, st: VehicleState) -> Abort | None:
+        """Why F is seen not to follow its commands (lost or ignored), if it is."""
+        section = self.site.section_by_edge.get(st.edge)
+        if section is not None and det.off_outer_lane(st.lane, section.outer_lane):
+            return Abort.F_LEFT_LANE
+        if c.f_ref is not None and det.f_not_slowing(t, c.t_brake, x_f, c.f_ref.x(t)):
+            return Abort.F_NOT_SLOWING
+        return None
 
     def _note_crossings(self, c: Cycle, t: float, states: States, x_f: float) -> None:
         if math.isnan(c.t_pass_d_star) and x_f >= self.site.mp_x - c.appointment.d_star_m:

@@ -6,6 +6,7 @@ A merging cycle moves through the phases (spec 1, 3, 5)::
     RELEASED     --first member on the mainline--> MERGING
     MERGING      --every member merged or failed, F past MP--> DONE
     any          --F lost, gap gone, platoon gone, timeout, end of run--> ABORTED
+    FACILITATING --F not slowing, F off the outer lane--> ABORTED
 
 The controller is idle when it has no cycle; at most one cycle runs at a time.
 """
@@ -45,6 +46,8 @@ class Abort(Enum):
     """Why a cycle was aborted (the reason written to ``cycles.csv``)."""
 
     F_LOST = "facilitating vehicle lost"
+    F_NOT_SLOWING = "facilitating vehicle not slowing"
+    F_LEFT_LANE = "facilitating vehicle left the outer lane"
     HEAD_LEFT = "platoon head left the ramp"
     GAP_NOT_FORMED = "gap not formed"
     PLATOON_LEFT = "platoon left the WP"

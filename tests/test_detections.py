@@ -1,0 +1,148 @@
+"""What the controller sees going wrong, and what it does: on hand-made states and a fake
+simulator, no SUMO (issue 16, item 2)."""
+
+import math
+
+from fakes import FakeSimulator
+from test_decisions import PARAMS, WP, P, _release_time, queued_controller
+
+from comc_sumo import site
+from comc_sumo.controller import detections as det
+from comc_sumo.controller.commands import Commands, RepeatedReleases
+from comc_sumo.controller.simulator import VehicleState
+from comc_sumo.controller.state import Abort, Member, Outcome, Phase
+from comc_sumo.faults import FaultSettings, FaultyLink
+from comc_sumo.trajectory import launch_to_arrive
+
+LENGTH = PARAMS.length_m
+
+
+def ramp(*rows):
+    return [(veh, VehicleState(site.RAMP_EDGE, 0, pos, v)) for veh, pos, v in rows]
+
+
+def test_a_vehicle_creeping_into_the_queue_has_not_taken_its_queue_type():
+    rows = ramp(
+        ("a", WP, 0.0),
+        ("b", WP - LENGTH - 1.5, 0.0),  # minGap behind: the queue type
+        ("c", WP - 2 * LENGTH - 2.3, 0.2),  # 0.8 m behind b, crawling: still W99
+        ("d", WP - 3 * LENGTH - 2.5, 9.0),  # close, but still driving: not judged yet
+    )
+    assert det.creeping_into_queue(rows, LENGTH, WP, skip=set()) == ["c"]
+    assert det.creeping_into_queue(rows, LENGTH, WP, skip={"c"}) == []
+
+
+def test_standing_at_the_wp():
+    rows = ramp(("a", WP + 0.5, 0.0), ("b", WP - 6.0, 0.0), ("c", WP, 5.0))
+    assert det.standing_at_wp(rows, WP) == ["a"]
+
+
+def test_f_not_slowing_is_judged_after_the_check_time_only():
+    assert not det.f_not_slowing(t=12.9, t_brake=10.0, x_f=150.0, x_ref=100.0)
+    assert det.f_not_slowing(t=13.0, t_brake=10.0, x_f=110.1, x_ref=100.0)
+    assert not det.f_not_slowing(t=20.0, t_brake=10.0, x_f=109.9, x_ref=100.0)
+    assert not det.f_not_slowing(t=20.0, t_brake=10.0, x_f=80.0, x_ref=100.0)  # late is not lost
+
+
+def _sends(sim, kind, veh):
+    return sum(1 for row in sim.commands if row[0] == kind and row[1] == veh)
+
+
+def test_a_creeping_queue_vehicle_gets_its_queue_command_again_once_a_second():
+    ctl, sim = queued_controller(3)  # 3 queued: no cycle in 2C (n = 14)
+    assert ctl.cycle is None
+    sim.put_ramp("w", WP - 3 * (LENGTH + 1.5) + 0.8, 0.2)  # 0.7 m behind r2: its message lost
+    start = sim.time_s
+    for k in range(1, 25):  # 2.4 s of steps, queue checks every 0.5 s from 0.5 s on
+        sim.time_s = start + 0.1 * k
+        ctl.step()
+    assert _sends(sim, "stop_at", "w") == 2  # at the first check, then a second later
+    assert ctl.summary()["resent_queue_commands"] == 2
+
+
+def test_a_member_standing_at_the_wp_after_its_launch_time_gets_its_go_again():
+    ctl, sim = queued_controller()
+    sim.time_s = _release_time(ctl) + 0.05
+    ctl.step()
+    c = ctl.cycle
+    m0 = c.members[0]
+    assert _sends(sim, "cancel_stop", m0.veh) == 1
+    sim.time_s = max(m0.ref.t0, m0.t_launched) + det.RESEND_AFTER_S + 0.6
+    ctl.step()  # r0 still stands at the WP: its "go" never arrived
+    assert _sends(sim, "cancel_stop", m0.veh) == 2
+    assert _sends(sim, "cancel_stop", c.members[1].veh) == 1  # not at the WP: waits its turn
+
+
+def _braking_cycle():
+    ctl, sim = queued_controller()
+    c = ctl.cycle
+    while c.f_ref is None:  # F drives on until braking meets its target time
+        sim.time_s += 0.1
+        st = sim.vehicles["F"]
+        sim.vehicles["F"] = st._replace(pos_m=st.pos_m + 0.1 * st.speed_mps)
+        ctl.step()
+    return ctl, sim, c
+
+
+def test_f_running_ahead_of_its_braking_reference_ends_the_cycle_before_anyone_launches():
+    ctl, sim, c = _braking_cycle()
+    assert c.phase is Phase.FACILITATING
+    sim.time_s = c.t_brake + det.F_CHECK_S
+    x_ref = c.f_ref.x(sim.time_s)
+    sim.put_mainline("F", x_ref + det.F_AHEAD_ALARM_M + 1.0, PARAMS.v_o_mps)  # not slowing
+    ctl.step()
+    assert ctl.cycle is None and c.outcome is Outcome.ABORTED
+    assert c.reason == Abort.F_NOT_SLOWING.value
+    assert not c.members and _sends(sim, "cancel_stop", "r0") == 0  # the queue stays
+    assert ("lc_mode", "F", 1621) in sim.commands  # F handed back, the ban lifted
+    lifted = [row for row in sim.commands if row[0] == "permissions"][-len(c.banned) :]
+    assert {row[1] for row in lifted} == set(c.banned)
+
+
+def test_f_off_the_outer_lane_ends_the_cycle():
+    ctl, sim = queued_controller()
+    c = ctl.cycle
+    st = sim.vehicles["F"]
+    sim.put_mainline("F", site.STUDY.mainline_x(st.edge, st.pos_m), st.speed_mps, lane="inner")
+    sim.time_s += 0.1
+    ctl.step()
+    assert ctl.cycle is None and c.reason == Abort.F_LEFT_LANE.value
+
+
+def _member(veh="m"):
+    ref = launch_to_arrive(site.STUDY.wp_x, site.STUDY.mp_x, 30.0, P.v_c_mps, 1.3)
+    return Member(veh=veh, k=0, x_start=site.STUDY.wp_x, ref=ref, t_due_mp=30.0, accel_before=2.6)
+
+
+def test_releasing_messages_go_out_again_until_the_vehicle_has_left():
+    sim = FakeSimulator(0.0)
+    sim.put_mainline("m", 2100.0, 20.0)
+    repeat = RepeatedReleases(Commands(sim, PARAMS, 1.3), sim)
+    repeat.hand_back(_member())
+    for k in range(1, 40):
+        sim.time_s = 0.1 * k
+        if k == 35:
+            del sim.vehicles["m"]  # it left the network
+        repeat.step()
+    # sent at 0 s and once a second after, to 3.0 s (one to go at 3.5 s: gone by then)
+    assert _sends(sim, "speed_factor", "m") == 4
+    sim.put_mainline("f", 2100.0, 20.0)
+    repeat.release_facilitating("f", 1621)
+    for k in range(40, 200):
+        sim.time_s = 0.1 * k
+        repeat.step()
+    assert _sends(sim, "lc_mode", "f") == det.RELEASE_SENDS
+
+
+def test_a_vehicle_whose_releases_were_all_lost_is_counted_as_left_under_command():
+    sim = FakeSimulator(0.0)
+    sim.put_mainline("m", 2100.0, 20.0)
+    sim.put_mainline("n", 2000.0, 20.0)
+    link = FaultyLink(Commands(sim, PARAMS, 1.3), FaultSettings(command_loss=0.5), seed=3)
+    link._apply("steer", ("m", 20.0))  # delivered: both under command
+    link._apply("steer", ("n", 20.0))
+    link._apply("hand_back", (_member("n"),))  # n released
+    del sim.vehicles["m"], sim.vehicles["n"]  # both left the network
+    link.close()
+    assert link.summary()["fault_left_under_command"] == 1
+    assert math.isfinite(link.summary()["fault_messages_sent"])
