@@ -147,7 +147,7 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
                 demand_end_s=spec.duration_s,
                 plan_mode=spec.case.plan_mode,
                 strategy=spec.case.strategy,
-                stop_decel_mps2=spec.scenario.vehicle.decel_mps2,
+                vehicle=spec.scenario.vehicle,
                 site=spec.site,
                 lanechange_duration_s=spec.lanechange_duration_s,
             ),

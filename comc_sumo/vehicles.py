@@ -132,6 +132,7 @@ class VehicleType:
 
 
 # the human driver: Krauss with SUMO's driver imperfection, 10 % desired-speed spread
+CAV_DEFAULT = VehicleType()  # the study's CAV (spec Table 2)
 HUMAN_DEFAULT = VehicleType(
     speed_dev=0.1, v_class=HUMAN_VCLASS, car_follow_model="Krauss", sigma=0.5
 )

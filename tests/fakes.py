@@ -117,6 +117,7 @@ class FakeSimulator:
         self._cmd("speed_factor", veh, factor)
 
     def set_type(self, veh, type_id):
+        self.types[veh] = type_id
         self._cmd("type", veh, type_id)
 
     def set_lc_parameter(self, veh, name, value):

@@ -217,7 +217,7 @@ def queued_controller(n_queued=14, *, leader_x=None, human_behind=False, t=10.0)
     """A controller at time t with n_queued CAVs standing at the WP and one F candidate."""
     sim = FakeSimulator(t)
     for k in range(n_queued):
-        sim.put_ramp(f"r{k}", WP - k * SLOT_M)
+        sim.put_ramp(f"r{k}", WP - k * SLOT_M, vtype="cav_queue")  # queued: they took the type
     if human_behind:
         sim.put_ramp("h", WP - n_queued * SLOT_M, vtype="hdv")
         sim.new.append("h")
@@ -437,7 +437,7 @@ def test_the_guard_holds_a_member_behind_a_close_leader_and_lets_it_go_when_the_
     sim.put_mainline("m", x + PARAMS.length_m + 40.0, V - 2.0)  # 2 s ahead now
     sim.commands.clear()
     ctl.step()
-    assert ("lc_mode", "r0", 1621) in sim.commands and m.lc_mode_held is None
+    assert ("lc_mode", "r0", 1621) in sim.commands and not m.held
     assert not any(row[0] == "lc_mode" and row[1] != "r0" for row in sim.commands)
 
 
@@ -448,7 +448,7 @@ def test_a_member_held_to_the_end_of_the_acceleration_lane_fails_with_its_lane_c
     sim.put_mainline("m", x - 5.0, V + 5.0)  # alongside behind, closing: no room
     ctl.step()
     m = ctl.cycle.members[0]
-    assert m.lc_mode_held == 1621
+    assert m.held and m.lc_mode_own == 1621
     end = site.STUDY.merge_end_x - dec.ACCEL_LANE_END_MARGIN_M + 1.0
     _on_acceleration_lane(sim, "r0", end, 0.0)
     sim.commands.clear()

@@ -21,15 +21,24 @@ def ramp(*rows):
     return [(veh, VehicleState(site.RAMP_EDGE, 0, pos, v)) for veh, pos, v in rows]
 
 
-def test_a_vehicle_creeping_into_the_queue_has_not_taken_its_queue_type():
+def _missing(rows, modes):
+    return det.queue_command_missing(
+        rows, modes, "cav_queue", WP, length_m=LENGTH, min_gap_m=1.5, decel_mps2=4.5
+    )
+
+
+def test_a_vehicle_not_reporting_the_queue_mode_is_given_it_where_that_is_safe():
     rows = ramp(
         ("a", WP, 0.0),
-        ("b", WP - LENGTH - 1.5, 0.0),  # minGap behind: the queue type
-        ("c", WP - 2 * LENGTH - 2.3, 0.2),  # 0.8 m behind b, crawling: still W99
-        ("d", WP - 3 * LENGTH - 2.5, 9.0),  # close, but still driving: not judged yet
+        ("b", WP - LENGTH - 1.5, 0.0),  # queued at minGap
+        ("c", WP - 2 * LENGTH - 2.3, 0.0),  # 0.8 m behind b: switched now it would collide
+        ("d", WP - 80.0, 15.0),  # still coming
+        ("e", WP - 20.0, 16.0),  # within its braking distance of the WP (28 m + 5 m)
     )
-    assert det.creeping_into_queue(rows, LENGTH, WP, skip=set()) == ["c"]
-    assert det.creeping_into_queue(rows, LENGTH, WP, skip={"c"}) == []
+    modes = {"a": "cav_queue", "b": "cav_queue", "c": "cav", "d": "cav", "e": "cav"}
+    assert _missing(rows, modes) == ["d"]
+    assert _missing(rows, {**modes, "d": "cav_queue"}) == []
+    assert _missing(rows, {"a": "cav_queue"}) == []  # not judged: released, human
 
 
 def test_standing_at_the_wp():
@@ -48,16 +57,21 @@ def _sends(sim, kind, veh):
     return sum(1 for row in sim.commands if row[0] == kind and row[1] == veh)
 
 
-def test_a_creeping_queue_vehicle_gets_its_queue_command_again_once_a_second():
+def test_a_vehicle_whose_queue_command_was_lost_gets_it_again_once_a_second():
     ctl, sim = queued_controller(3)  # 3 queued: no cycle in 2C (n = 14)
     assert ctl.cycle is None
-    sim.put_ramp("w", WP - 3 * (LENGTH + 1.5) + 0.8, 0.2)  # 0.7 m behind r2: its message lost
+    sim.put_ramp("w", WP - 120.0, 15.0)  # its queue command lost: it reports the CAV mode
+    sim.set_type = lambda veh, type_id: sim._cmd("type", veh, type_id)  # and lost again
     start = sim.time_s
     for k in range(1, 25):  # 2.4 s of steps, queue checks every 0.5 s from 0.5 s on
         sim.time_s = start + 0.1 * k
         ctl.step()
     assert _sends(sim, "stop_at", "w") == 2  # at the first check, then a second later
     assert ctl.summary()["resent_queue_commands"] == 2
+    sim.types["w"] = "cav_queue"  # one arrived at last
+    sim.time_s += 1.5
+    ctl.step()
+    assert _sends(sim, "stop_at", "w") == 2
 
 
 def test_a_member_standing_at_the_wp_after_its_launch_time_gets_its_go_again():

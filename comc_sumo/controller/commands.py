@@ -112,8 +112,8 @@ class Commands:
 
     def hand_back(self, m: Member) -> None:
         """A member gets its own speed, speed factor, acceleration and lane changing back."""
-        if m.lc_mode_held is not None:
-            self.sim.set_lane_change_mode(m.veh, m.lc_mode_held)
+        if m.lc_mode_own is not None:
+            self.sim.set_lane_change_mode(m.veh, m.lc_mode_own)
         self.sim.release_speed(m.veh)
         self.sim.set_speed_factor(m.veh, 1.0)
         self.sim.set_accel(m.veh, m.accel_before)

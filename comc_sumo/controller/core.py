@@ -44,7 +44,7 @@ from comc_sumo.faults import NO_FAULTS, FaultSettings, FaultyLink
 from comc_sumo.params import KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, ModelParams
 from comc_sumo.plan import Plan
 from comc_sumo.site import STUDY, Site
-from comc_sumo.vehicles import HUMAN_TYPE_ID, VehicleType
+from comc_sumo.vehicles import CAV_DEFAULT, HUMAN_TYPE_ID, VehicleType
 
 Queue = list[tuple[str, VehicleState]]
 
@@ -75,12 +75,12 @@ class ControllerConfig:
     max_hold_s: float = 120.0
     demand_end_s: float = math.inf
     cycle_timeout_s: float = 120.0  # beyond d / v_C
-    # how a member still moving up in the queue comes to rest: the vehicle's own decel
-    stop_decel_mps2: float = VehicleType().decel_mps2
+    # the CAV (length, minGap, decel): how a member still moving up in the queue comes to
+    # rest, how far apart the queue stands, when a late queue command is still safe
+    vehicle: VehicleType = CAV_DEFAULT
     # predictive strategy: ramp vehicles announce themselves this far before the WP (V2I
-    # range; inf: on entering the ramp) and stand this far apart at rest
+    # range; inf: on entering the ramp)
     announce_range_m: float = math.inf
-    queue_spacing_m: float = VehicleType().length_m + VehicleType().min_gap_m
     flexible_candidates: int = 4  # how many F candidates the flexible appointment tries
     activation_window_s: float = 300.0  # where-pays: measured over the last 5 min
     # where-pays: on when the merge area costs this share more than the plan's CoMC, off
@@ -94,6 +94,15 @@ class ControllerConfig:
     trace_cycles: int = 3
     trace_every_s: float = 0.5
     trace_followers: int = 30
+
+    @property
+    def stop_decel_mps2(self) -> float:
+        return self.vehicle.decel_mps2
+
+    @property
+    def queue_spacing_m(self) -> float:
+        """Front to front in the standing queue."""
+        return self.vehicle.length_m + self.vehicle.min_gap_m
 
     @property
     def wp_to_mp_m(self) -> float:
@@ -148,7 +157,9 @@ class CoMCController:
         self.cycle: Cycle | None = None
         self.cycles: list[Cycle] = []
         self.ramp = RampBook()
-        self.recovery = Recovery(self.commands, self.site, cfg.wp_pos_m, params.length_m, self.ramp)
+        self.recovery = Recovery(
+            self.commands, sim, self.site, cfg.wp_pos_m, cfg.vehicle, self.ramp
+        )
         self.runner = CycleRunner(
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )

@@ -1,46 +1,54 @@
 """What the controller can observe going wrong, as pure functions over states.
 
 A command can be lost, late or ignored (``comc_sumo.faults``); the controller never hears so.
-It learns it only from what the vehicles do: a ramp vehicle that creeps up to the one ahead has
-not taken its queue type, a vehicle standing at the WP after its "go" has not received it, a
-facilitating vehicle running ahead of its braking reference is not slowing, one off the outer
-lane is not keeping it. The core and the cycle runner act on these (send again, abort the cycle
-cleanly); ``docs/faults.md`` says why each threshold sits where it does.
+It learns it from what the vehicles report and do: a ramp CAV that does not report the queue
+mode has not received its queue command, a member standing at the WP after its "go" has not
+received it, a facilitating vehicle running ahead of its braking reference is not slowing, one
+off the outer lane is not keeping it. The core and the cycle runner act on these (send again,
+abort the cycle cleanly); ``docs/faults.md`` says why each threshold sits where it does.
 """
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Container, Iterable
+from collections.abc import Iterable, Mapping
 
 from comc_sumo.controller.decisions import QUEUE_SPEED_MPS, WP_SLACK_M
 from comc_sumo.controller.simulator import VehicleState
 
 RESEND_AFTER_S = 1.0  # a command seen not to take effect is sent again this long after the last
-# the queue type stops minGap (1.5 m) behind the vehicle ahead: closer than this, a crawling
-# vehicle is still on the CAV's W99 type, which creeps on into the queue
-QUEUE_GAP_ALARM_M = 1.0
+# a vehicle switched to the queue type (Krauss: in collision under minGap) needs minGap and
+# this much more behind the one ahead; W99 creeps closer than minGap into a standing queue
+SAFE_SWITCH_MARGIN_M = 0.5
+STOP_MARGIN_M = 5.0  # a stop is set only this far beyond the braking distance (SUMO refuses it)
 F_CHECK_S = 3.0  # F is judged against its braking reference from this long after braking began
 F_AHEAD_ALARM_M = 10.0  # F this far ahead of its reference is not slowing: the gap won't open
 RELEASE_SENDS = 8  # "hand back", "release F" and "let go" go out this often, RESEND_AFTER_S apart
 
 
-def creeping_into_queue(
+def queue_command_missing(
     ramp: Iterable[tuple[str, VehicleState]],
-    length_m: float,
+    modes: Mapping[str, str],
+    queue_mode: str,
     wp_pos_m: float,
-    skip: Container[str],
+    *,
+    length_m: float,
+    min_gap_m: float,
+    decel_mps2: float,
 ) -> list[str]:
-    """Crawling ramp vehicles behind the WP closer than ``QUEUE_GAP_ALARM_M`` (bumper to
-    bumper) to the one ahead: their "queue at the WP" has not reached them. Vehicles in
-    ``skip`` (released, human-driven) are not judged, but still count as the one ahead."""
+    """Ramp CAVs behind the WP that do not report the queue mode (``modes``: vehicle -> the
+    mode it reports; absent: not judged) and may still be given it safely: their stop at the
+    WP beyond their braking distance, and at least minGap plus ``SAFE_SWITCH_MARGIN_M`` behind
+    the vehicle ahead."""
     rows = sorted(ramp, key=lambda vs: -vs[1].pos_m)
     out = []
-    for (_, ahead), (veh, st) in itertools.pairwise(rows):
-        if veh in skip or st.pos_m > wp_pos_m + WP_SLACK_M or st.speed_mps >= QUEUE_SPEED_MPS:
+    for k, (veh, st) in enumerate(rows):
+        mode = modes.get(veh)
+        braking_m = st.speed_mps**2 / (2 * decel_mps2) + STOP_MARGIN_M
+        if mode is None or mode == queue_mode or st.pos_m > wp_pos_m - braking_m:
             continue
-        if ahead.pos_m - length_m - st.pos_m < QUEUE_GAP_ALARM_M:
-            out.append(veh)
+        if k and rows[k - 1][1].pos_m - length_m - st.pos_m < min_gap_m + SAFE_SWITCH_MARGIN_M:
+            continue
+        out.append(veh)
     return out
 
 

@@ -10,15 +10,20 @@ import math
 from collections.abc import Iterable, Mapping
 
 from comc_sumo.controller import detections as det
-from comc_sumo.controller.simulator import VehicleState
+from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import RampBook
 from comc_sumo.site import Site
+from comc_sumo.vehicles import QUEUE_TYPE_ID
 
 
 class Recovery:
-    def __init__(self, commands, site: Site, wp_pos_m: float, length_m: float, ramp: RampBook):
-        self.commands, self.site, self.ramp = commands, site, ramp
-        self.wp_pos_m, self.length_m = wp_pos_m, length_m
+    def __init__(
+        self, commands, sim: Simulator, site: Site, wp_pos_m: float, vehicle, ramp: RampBook
+    ):
+        """``vehicle``: the CAV's :class:`~comc_sumo.vehicles.VehicleType` (length, minGap,
+        decel) that the safety of a late queue command is judged with."""
+        self.commands, self.sim, self.site, self.ramp = commands, sim, site, ramp
+        self.wp_pos_m, self.vehicle = wp_pos_m, vehicle
         self._last_sent: dict[str, float] = {}
         self.resent = {"queue": 0, "launch": 0}
 
@@ -32,12 +37,23 @@ class Recovery:
         ramp: Iterable[tuple[str, VehicleState]],
         launch_due: Mapping[str, float],
     ) -> None:
-        """Queue vehicles creeping on as W99 get their queue command again; members standing
-        at the WP after their launch time (``launch_due``: vehicle -> when it was to start)
-        get their "go" again."""
+        """Ramp CAVs that do not report the queue mode get their queue command again; members
+        standing at the WP after their launch time (``launch_due``: vehicle -> when it was to
+        start) get their "go" again."""
         rows = list(ramp)
         skip = self.ramp.released | self.ramp.human
-        for veh in det.creeping_into_queue(rows, self.length_m, self.wp_pos_m, skip):
+        modes = {veh: self.sim.vehicle_type(veh) for veh, _ in rows if veh not in skip}
+        v = self.vehicle
+        missing = det.queue_command_missing(
+            rows,
+            modes,
+            QUEUE_TYPE_ID,
+            self.wp_pos_m,
+            length_m=v.length_m,
+            min_gap_m=v.min_gap_m,
+            decel_mps2=v.decel_mps2,
+        )
+        for veh in missing:
             if self._resend(veh, t):
                 self.commands.queue_at_wp(veh, self.site.ramp_edge, self.wp_pos_m)
                 self.resent["queue"] += 1

@@ -308,12 +308,16 @@ class CycleRunner:
         ok_leader, ok_follower = dec.merge_clear(
             st.speed_mps, leader, follower, self.cfg.lanechange_duration_s / 2, min_gap_s
         )
-        if not (ok_leader and ok_follower) and m.lc_mode_held is None:
-            m.lc_mode_held = self.commands.hold_merge(m.veh)
-            m.merge_holds += 1
-        elif ok_leader and ok_follower and m.lc_mode_held is not None:
-            self.commands.allow_merge(m.veh, m.lc_mode_held)
-            m.lc_mode_held = None
+        # hold and allow go out every step: a lost one must not let it cut in, or keep it
+        if not (ok_leader and ok_follower):
+            mode_before = self.commands.hold_merge(m.veh)
+            if m.lc_mode_own is None:
+                m.lc_mode_own = mode_before
+            m.merge_holds += not m.held
+            m.held = True
+        elif m.lc_mode_own is not None:
+            self.commands.allow_merge(m.veh, m.lc_mode_own)
+            m.held = False
         need_m = min_gap_s * st.speed_mps
         return dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
 

@@ -122,8 +122,9 @@ class Member:
     gap_follower_s: float = math.nan
     in_gap: bool = False
     accel_before: float = math.nan
-    # the merge guard: its lane-change mode while held on the acceleration lane (None: free)
-    lc_mode_held: int | None = None
+    # the merge guard: its own lane-change mode, kept from the first hold (None: never held)
+    lc_mode_own: int | None = None
+    held: bool = False  # held on the acceleration lane now
     merge_holds: int = 0  # how often the guard held it
 
     @property
