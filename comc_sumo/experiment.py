@@ -16,6 +16,7 @@ from comc_sumo import layout
 from comc_sumo.cases import Case
 from comc_sumo.controller.core import CONTROLLER_REVISION
 from comc_sumo.errors import ParameterError
+from comc_sumo.faults import FaultSettings
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.scenario import Scenario
 from comc_sumo.session import sumo_version
@@ -157,9 +158,13 @@ def run_set(identity: dict) -> str:
     return digest({k: v for k, v in identity.items() if k != "seed"})
 
 
+# identity keys of one case alone (its label, the meter's and the controller's settings)
+CASE_KEYS = ("case", "meter", "controller_revision")
+
+
 def setting(identity: dict) -> str:
     """The identity without seed and case: base and CoMC runs of one setting share arrivals."""
-    return digest({k: v for k, v in identity.items() if k not in ("seed", "case", "meter")})
+    return digest({k: v for k, v in identity.items() if k not in ("seed", *CASE_KEYS)})
 
 
 def made_by(summary: dict) -> dict[str, str]:
@@ -209,11 +214,12 @@ def sweep_variants(
     cases: Sequence[Case],
     penetrations: Sequence[float | None] = (None,),
     rhos: Sequence[float | None] = (None,),
+    faults: Sequence[FaultSettings | None] = (None,),
 ) -> list[tuple[Scenario, Case]]:
     """(scenario variant, case) pairs of a sweep, in run order.
 
-    Each penetration gets its own variant for every case; rho changes only the CoMC plan, so
-    the base case runs once per penetration and is shared by every rho.
+    Each penetration gets its own variant for every case; rho and the faults change only how
+    CoMC runs, so the base case runs once per penetration and is shared by all of them.
     """
     out = []
     for s in scenarios:
@@ -221,7 +227,7 @@ def sweep_variants(
             at_p = s.variant(cav_penetration=p)
             for c in cases:
                 if c.is_controlled:
-                    out += [(at_p.variant(rho=r), c) for r in rhos]
+                    out += [(at_p.variant(rho=r, faults=f), c) for r in rhos for f in faults]
                 else:
                     out.append((at_p, c))
     return out

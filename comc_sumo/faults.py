@@ -55,6 +55,37 @@ class FaultSettings:
     def any(self) -> bool:
         return bool(self.command_delay_s or self.command_loss or self.noncompliant)
 
+    @property
+    def label(self) -> str:
+        """Short and readable, for a variant's name and the degradation table."""
+        parts = [
+            f"{short}{value:g}"
+            for short, value in (
+                ("delay", self.command_delay_s),
+                ("loss", self.command_loss),
+                ("noncompliant", self.noncompliant),
+            )
+            if value
+        ]
+        return "+".join(parts) or "none"
+
+    @classmethod
+    def parse(cls, text: str) -> FaultSettings:
+        """One level of a ``--faults`` sweep: ``none``, or ``KEY=VALUE[+KEY=VALUE]`` with the
+        keys of ``[faults]`` (e.g. ``command_loss=0.05``)."""
+        if text.strip() == "none":
+            return NO_FAULTS
+        table: dict[str, Any] = {}
+        for item in text.split("+"):
+            key, _, value = item.partition("=")
+            try:
+                table[key.strip()] = float(value)
+            except ValueError:
+                raise ParameterError(
+                    f"--faults {text!r}: give none or KEY=VALUE[+KEY=VALUE], e.g. command_loss=0.05"
+                ) from None
+        return cls.from_table(table, "--faults")
+
     @classmethod
     def from_table(cls, table: dict[str, Any], where: str) -> FaultSettings:
         known = {f.name for f in fields(cls)}

@@ -237,6 +237,45 @@ def plot_delay_vs_penetration(table: pd.DataFrame, path: Path) -> Path:
     return path
 
 
+def plot_degradation(table: pd.DataFrame, path: Path) -> Path:
+    """Merge success and the change of all-vehicle delay against base, over each fault's level.
+
+    ``table`` is degradation.degradation_table's output; every fault kind has a column of its
+    own, with the fault-free runs at level 0 in each, one line per scenario and CoMC case.
+    """
+    kinds = [k for k in ("delay", "loss", "noncompliant") if k in set(table["fault_kind"])]
+    fig, axes = _figure(
+        2, max(len(kinds), 1), figsize=(4.0 * max(len(kinds), 1), 6.4), dpi=120, squeeze=False
+    )
+    units = {
+        "delay": "command delay [s]",
+        "loss": "message loss",
+        "noncompliant": "non-compliant share",
+    }
+    for (family, case), rows in table.groupby(["scenario_family", "case"]):
+        clean = rows[rows["fault_kind"] == "none"]
+        for j, kind in enumerate(kinds):
+            part = pd.concat([clean, rows[rows["fault_kind"] == kind]]).sort_values("fault_level")
+            label = f"{family} {case}"
+            axes[0][j].plot(
+                part["fault_level"], 100 * part["merge_success_rate"], "-o", label=label
+            )
+            axes[1][j].plot(part["fault_level"], part["all_delay_s_change_pct"], "-o", label=label)
+    for j, kind in enumerate(kinds):
+        axes[0][j].set_ylabel("platoon vehicles merged in the gap [%]")
+        axes[1][j].set_ylabel("all-vehicle delay vs base [%]")
+        axes[1][j].axhline(0, color="k", lw=0.8)
+        for ax in (axes[0][j], axes[1][j]):
+            ax.set_xlabel(units[kind])
+            ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("CoMC under communication faults (mean over seeds)", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
 def plot_demand_grid(
     table: pd.DataFrame,
     marks: dict[str, tuple[float, float]],

@@ -24,8 +24,9 @@ import pandas as pd
 from comc_sumo import layout, measure, site
 from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.degradation import write_degradation
 from comc_sumo.errors import ComcError
-from comc_sumo.experiment import made_by, package_version
+from comc_sumo.experiment import CASE_KEYS, made_by, package_version, setting
 from comc_sumo.metering import METER_COLUMNS
 from comc_sumo.params import KMH_PER_MPS, kmh_to_mps
 from comc_sumo.scenario import MEASURES, parse_scenario
@@ -77,6 +78,8 @@ def read_summaries(out: Path, log=_logger.warning) -> pd.DataFrame:
         if broken:
             log(f"left out {folder}: {'; '.join(broken)} (the run command redoes it)")
             continue
+        if isinstance(row.get("identity"), dict):  # summaries keep the setting they were
+            row["setting"] = setting(row["identity"])  # written with: derived afresh
         rows.append({**row, "folder": str(folder)})
     if not rows:
         raise ComcError(f"no complete runs under {out}: run python -m comc_sumo.run first")
@@ -127,7 +130,7 @@ def label_settings(runs: pd.DataFrame) -> pd.DataFrame:
         if rows["setting"].nunique() < 2:
             continue
         identities = rows.drop_duplicates("setting")[["setting", "identity"]]
-        keys = sorted({k for i in identities["identity"] for k in i} - {"seed", "case", "meter"})
+        keys = sorted({k for i in identities["identity"] for k in i} - {"seed", *CASE_KEYS})
         varying = [k for k in keys if len({repr(i.get(k)) for i in identities["identity"]}) > 1]
         labels = {
             st: f"{name} [" + ", ".join(f"{k} {ident.get(k)}" for k in varying) + "]"
@@ -491,6 +494,7 @@ def write_report(out: Path) -> pd.DataFrame:
             name = f"{name}-{first['setting'][:8]}"
         plot_meter(meter_log, f"{scenario}, seed {first['seed']}", out / f"meter_{name}.png")
     write_sweep(out, runs)
+    write_degradation(out, runs)
     return table
 
 

@@ -31,6 +31,7 @@ from comc_sumo.experiment import (
     RunSpec,
     sweep_variants,
 )
+from comc_sumo.faults import FaultSettings
 from comc_sumo.report import flagged_runs, markdown_table, study_table, write_report
 from comc_sumo.scenario import Scenario, load_scenarios
 from comc_sumo.single_run import comc_plan, run_one
@@ -125,6 +126,12 @@ def _comc_options(p: OneLineParser) -> None:
         metavar="R[,R...]",
         help="sweep: rho the CoMC plan is computed with, e.g. 0.2,0.5,0.8 (default: scenario's)",
     )
+    p.add_argument(
+        "--faults",
+        metavar="LEVEL[,LEVEL...]",
+        help="sweep: communication faults of CoMC, each none or KEY=VALUE[+KEY=VALUE] with the "
+        "keys of [faults], e.g. none,command_delay_s=1,command_loss=0.05 (docs/faults.md)",
+    )
 
 
 def _number_list(text: str | None, flag: str, lo: float, hi: float) -> list[float | None]:
@@ -139,6 +146,16 @@ def _number_list(text: str | None, flag: str, lo: float, hi: float) -> list[floa
     if not values or bad:
         raise UsageError(f"{flag} {text!r}: give numbers in [{lo:g}, {hi:g}]")
     return list(dict.fromkeys(values))
+
+
+def _fault_levels(text: str | None) -> list[FaultSettings | None]:
+    """The levels of --faults; [None] (keep the scenario's) if absent."""
+    if text is None:
+        return [None]
+    levels = [FaultSettings.parse(x) for x in text.split(",") if x.strip()]
+    if not levels:
+        raise UsageError(f"--faults {text!r}: give one or more levels, e.g. none,command_loss=0.05")
+    return list(dict.fromkeys(levels))
 
 
 def _seeds(args, scenario: Scenario) -> list[int]:
@@ -186,6 +203,7 @@ def _cases(args) -> list[Case]:
             ("--plan", args.plan, "fixed"),
             ("--controller", args.controller, "paper"),
             ("--rho", args.rho, None),
+            ("--faults", args.faults, None),
         ):
             if value != default:
                 raise UsageError(f"{flag} applies to CoMC only: add comc to --cases {args.cases}")
@@ -224,13 +242,14 @@ def _specs(args) -> list[RunSpec]:
     _check_settings(args)
     pens = _number_list(args.penetration, "--penetration", 0.0, 1.0)
     rhos = _number_list(args.rho, "--rho", 0.0, 1.0)
+    faults = _fault_levels(args.faults)
     scenarios = load_scenarios(args.scenario)
     _once_each(
         [s.name for s in scenarios],
         f"--scenario {args.scenario!r} names scenario",
         "their runs would share one folder; give each file its own name = ...",
     )
-    variants = sweep_variants(scenarios, cases, pens, rhos)
+    variants = sweep_variants(scenarios, cases, pens, rhos, faults)
     for s, c in variants:
         if c.is_controlled:
             comc_plan(s)  # refuse an infeasible demand before any run starts

@@ -155,15 +155,22 @@ class Scenario:
             )
 
     def variant(
-        self, *, cav_penetration: float | None = None, rho: float | None = None
+        self,
+        *,
+        cav_penetration: float | None = None,
+        rho: float | None = None,
+        faults: FaultSettings | None = None,
     ) -> Scenario:
-        """The scenario at another CAV penetration and/or planned rho, for sweeps.
+        """The scenario at another CAV penetration, planned rho and/or faults, for sweeps.
 
-        Its name says what changed (``2C-cav50``, ``2C-rho0.2``) so that its runs get folders
-        of their own; ``family`` keeps the original name for the sweep tables.
+        Its name says what changed (``2C-cav50``, ``2C-rho0.2``, ``2C-loss0.05``) so that its
+        runs get folders of their own; ``family`` keeps the original name for the sweep tables.
         """
         changes: dict[str, Any] = {}
         name = self.name
+        if faults is not None and faults != self.faults:
+            changes["faults"] = faults
+            name += f"-faults-{faults.label}"
         if cav_penetration is not None and cav_penetration != self.cav_penetration:
             changes["cav_penetration"] = cav_penetration
             name += f"-cav{round(100 * cav_penetration)}"

@@ -247,6 +247,7 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         "scenario": s.name,
         "scenario_family": s.family,
         "cav_penetration": s.cav_penetration,
+        "faults": s.faults.label,
         "case": spec.case.label,
         "seed": spec.seed,
         "duration_s": spec.duration_s,

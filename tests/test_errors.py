@@ -82,6 +82,16 @@ CASES = [
         lambda p: ["--scenario", "1A", "--plan", "adaptive", "--cases", "base"],
         "--plan applies to CoMC only",
     ),
+    (
+        "faults without CoMC",
+        lambda p: ["--scenario", "1A", "--faults", "command_loss=0.05", "--cases", "base"],
+        "--faults applies to CoMC only",
+    ),
+    (
+        "an unknown fault",
+        lambda p: ["--scenario", "1A", "--faults", "none,latency=1"],
+        "[faults] has no key 'latency'",
+    ),
 ]
 
 

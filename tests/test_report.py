@@ -134,3 +134,43 @@ def test_case_labels_round_trip():
     for case in (BASE, COMC, Case.named("comc", "adaptive")):
         assert Case.parse(case.label) == case
     assert Case.parse("comc-adaptive").is_controlled and not BASE.is_controlled
+
+
+def fault_run(case, seed, faults, all_delay, merged=9, collisions=0, aborted=0):
+    row = run("2C" if faults == "none" else f"2C-faults-{faults}", case, seed, 1.0, all_delay)
+    row |= {"faults": faults, "collisions": collisions}
+    if case == "comc":
+        row |= {
+            "cycles_completed": 4,
+            "cycles_partial": 1,
+            "cycles_aborted": aborted,
+            "min_merge_time_gap_s": 0.7,
+            "fault_left_under_command": 0,
+            "merged_in_gap": merged,
+        }
+    return row
+
+
+def test_degradation_rows_per_fault_level_against_the_one_base():
+    from comc_sumo.degradation import degradation_markdown, degradation_table
+
+    runs = pd.DataFrame(
+        [
+            fault_run("base", 1, "none", 10.0),
+            fault_run("base", 2, "none", 14.0),
+            fault_run("comc", 1, "none", 6.0),
+            fault_run("comc", 2, "none", 6.0),
+            fault_run("comc", 1, "loss0.2", 9.0, merged=5, aborted=2),
+            fault_run("comc", 2, "loss0.2", 15.0, merged=6, collisions=1),
+            fault_run("comc", 1, "delay0.5", 6.6),
+        ]
+    )
+    t = degradation_table(runs).set_index("faults")
+    assert t.loc["loss0.2", "merge_success_rate"] == pytest.approx(11 / 20)
+    assert t.loc["loss0.2", "all_delay_s_change_pct"] == pytest.approx(0.0)  # 12 against 12
+    assert t.loc["loss0.2", "collisions"] == 1 and t.loc["loss0.2", "cycles_aborted_per_run"] == 1
+    assert t.loc["delay0.5", "all_delay_s_change_pct"] == pytest.approx(-45.0)
+    assert (t.loc["delay0.5", "fault_kind"], t.loc["delay0.5", "fault_level"]) == ("delay", 0.5)
+    assert t.loc["none", "fault_kind"] == "none"
+    assert "| 2C | comc | loss0.2 | 2 | 55.0% |" in degradation_markdown(degradation_table(runs))
+    assert degradation_table(runs[runs["faults"] == "none"]).empty  # no sweep: no table

@@ -9,7 +9,7 @@ import pytest
 
 from comc_sumo import site
 from comc_sumo.cases import BASE, COMC
-from comc_sumo.experiment import RunSpec, sweep_variants
+from comc_sumo.experiment import RunSpec, setting, sweep_variants
 from comc_sumo.measure import ideal_travel_time_s
 from comc_sumo.run import main
 from comc_sumo.scenario import load_scenario, parse_scenario
@@ -179,6 +179,40 @@ def test_sweep_shares_the_base_case_across_rho():
         ("1A-cav50-rho0.8", "comc"),
     ]
     assert {s.family for s, _ in pairs} == {"1A"}
+
+
+def test_a_faults_sweep_varies_comc_only_and_keeps_one_base():
+    from comc_sumo.faults import NO_FAULTS, FaultSettings
+
+    levels = [NO_FAULTS, FaultSettings.parse("command_loss=0.05"), FaultSettings(noncompliant=0.2)]
+    pairs = sweep_variants([load_scenario("2C")], [BASE, COMC], faults=levels)
+    names = [(s.name, c.label) for s, c in pairs]
+    assert names == [
+        ("2C", "base"),
+        ("2C", "comc"),
+        ("2C-faults-loss0.05", "comc"),
+        ("2C-faults-noncompliant0.2", "comc"),
+    ]
+    assert pairs[2][0].faults.command_loss == 0.05 and {s.family for s, _ in pairs} == {"2C"}
+    base, comc = (RunSpec(pairs[k][0], pairs[k][1], 1, 600.0) for k in (0, 1))
+    assert setting(base.identity()) == setting(comc.identity())  # they share arrivals
+
+
+@pytest.mark.parametrize(
+    ("level", "says"),
+    [
+        ("latency=1", "[faults] has no key 'latency'"),
+        ("command_loss=x", "give none or KEY=VALUE"),
+        ("command_loss=2", "give a probability in [0, 1]"),
+    ],
+)
+def test_bad_fault_levels_are_one_line(level, says):
+    from comc_sumo.errors import ComcError
+    from comc_sumo.faults import FaultSettings
+
+    with pytest.raises(ComcError) as err:
+        FaultSettings.parse(level)
+    assert says in str(err.value) and "\n" not in str(err.value)
 
 
 def test_the_fast_readers_of_sumo_outputs_agree_with_the_xml_parser(tmp_path):
