@@ -15,10 +15,12 @@ from pathlib import Path
 import pandas as pd
 
 from comc_sumo.cases import CaseKind, kind_of
+from comc_sumo.experiment import SETTINGS
 
 DELAYS = ("all_delay_s", "ramp_delay_s", "mainline_delay_s")
 COUNTS = ("collisions", "teleports", "not_inserted", "fault_left_under_command")  # summed
 PER_RUN = ("cycles_completed", "cycles_partial", "cycles_aborted")  # means per run
+KINDS = ("delay", "loss", "noncompliant")  # FaultSettings.label's prefixes
 
 
 def degradation_table(runs: pd.DataFrame) -> pd.DataFrame:
@@ -36,22 +38,27 @@ def degradation_table(runs: pd.DataFrame) -> pd.DataFrame:
         if "valid" in runs
         else pd.Series(True, index=runs.index)
     )
+    # runs of another penetration or simulation setting are rows of their own
+    same = [c for c in ("cav_penetration", *SETTINGS) if c in runs]
+    runs[same] = runs[same].fillna(-1.0)
+    comc = runs.loc[comc.index]
     base = runs[(runs["case"].map(kind_of) == CaseKind.BASE) & valid]
-    base_delay = base.groupby("scenario_family")["all_delay_s"].mean()
-    key = ["scenario_family", "case", "faults"]
+    base_delay = base.groupby(["scenario_family", *same])["all_delay_s"].mean()
+    key = ["scenario_family", *same, "case", "faults"]
     g = comc.groupby(key)
     gv = comc[valid[comc.index]].groupby(key)
     table = gv[list(DELAYS)].mean().reindex(g.size().index)
     table.insert(0, "seeds", gv.size().reindex(g.size().index).fillna(0).astype(int))
     table.insert(1, "invalid_runs", g.size() - table["seeds"])
-    for m in COUNTS:
-        table[m] = g[m].sum() if m in comc else 0
+    for m in COUNTS:  # vehicles left under command are counted only where faults are on
+        table[m] = g[m].sum(min_count=1) if m in comc else float("nan")
     for m in PER_RUN:
         table[f"{m}_per_run"] = g[m].mean()
     table["merge_success_rate"] = g["merged_in_gap"].sum() / g["platoon_vehicles"].sum()
     table["min_merge_time_gap_s"] = g["min_merge_time_gap_s"].min()
     table = table.reset_index()
-    table["base_all_delay_s"] = table["scenario_family"].map(base_delay)
+    at = pd.MultiIndex.from_frame(table[["scenario_family", *same]])
+    table["base_all_delay_s"] = base_delay.reindex(at).to_numpy()
     table["all_delay_s_change_pct"] = 100.0 * (table["all_delay_s"] / table["base_all_delay_s"] - 1)
     kind_level = table["faults"].map(_kind_level)
     table["fault_kind"] = [k for k, _ in kind_level]
@@ -63,10 +70,10 @@ def degradation_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 def _kind_level(label: str) -> tuple[str, float]:
     """("loss", 0.05) of "loss0.05"; ("none", 0) of "none"; a combination is its own kind."""
-    if label == "none" or "+" in label:
-        return label, 0.0
-    kind = label.rstrip("0123456789.")
-    return kind, float(label[len(kind) :])
+    for kind in KINDS:
+        if label.startswith(kind) and "+" not in label:
+            return kind, float(label[len(kind) :])
+    return label, 0.0
 
 
 def degradation_markdown(table: pd.DataFrame) -> str:
@@ -83,11 +90,15 @@ def degradation_markdown(table: pd.DataFrame) -> str:
             f"| {r['merge_success_rate']:.1%} | {r['cycles_completed_per_run']:.1f} / "
             f"{r['cycles_partial_per_run']:.1f} / {r['cycles_aborted_per_run']:.1f} "
             f"| {r['collisions']:.0f} | {r['teleports']:.0f} | {r['not_inserted']:.0f} "
-            f"| {r['fault_left_under_command']:.0f} | {r['min_merge_time_gap_s']:.2f} "
+            f"| {_count(r['fault_left_under_command'])} | {r['min_merge_time_gap_s']:.2f} "
             f"| {r['all_delay_s']:.2f} / {r['ramp_delay_s']:.1f} / {r['mainline_delay_s']:.2f} "
             f"| {r['all_delay_s_change_pct']:+.0f} % |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _count(value: float) -> str:
+    return "n/a" if pd.isna(value) else f"{value:.0f}"
 
 
 def write_degradation(out: Path, runs: pd.DataFrame) -> pd.DataFrame | None:

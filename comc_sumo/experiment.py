@@ -122,7 +122,7 @@ class RunSpec:
         if self.case.is_metered:  # the meter's settings, o_target as it will run
             case_settings = {"meter": digest(dataclasses.asdict(self.meter_settings()))}
         if self.case.is_controlled:
-            case_settings = {"controller_revision": CONTROLLER_REVISION}
+            case_settings |= {"controller_revision": CONTROLLER_REVISION}
         return {
             "scenario": self.scenario.name,
             "scenario_digest": scenario_digest(self.scenario),
@@ -158,6 +158,8 @@ def run_set(identity: dict) -> str:
     return digest({k: v for k, v in identity.items() if k != "seed"})
 
 
+# the simulation settings of a run that tables keep apart (besides scenario and case)
+SETTINGS = ("duration_s", "step_length_s", "drain_s", "lanechange_duration_s")
 # identity keys of one case alone (its label, the meter's and the controller's settings)
 CASE_KEYS = ("case", "meter", "controller_revision")
 

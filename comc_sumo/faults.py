@@ -166,10 +166,8 @@ class FaultyLink:
     def steer(self, veh: str, speed_mps: float) -> None:
         self._send(veh, "steer", (veh, speed_mps))
 
-    def hold_merge(self, veh: str) -> int:
-        before = self._commands.sim.lane_change_mode(veh)  # read, whatever reaches it
+    def hold_merge(self, veh: str) -> None:
         self._send(veh, "hold_merge", (veh,))
-        return before
 
     def allow_merge(self, veh: str, lc_mode: int) -> None:
         self._send(veh, "allow_merge", (veh, lc_mode))

@@ -26,7 +26,7 @@ from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
 from comc_sumo.degradation import write_degradation
 from comc_sumo.errors import ComcError
-from comc_sumo.experiment import CASE_KEYS, made_by, package_version, setting
+from comc_sumo.experiment import CASE_KEYS, SETTINGS, made_by, package_version, setting
 from comc_sumo.metering import METER_COLUMNS
 from comc_sumo.params import KMH_PER_MPS, kmh_to_mps
 from comc_sumo.scenario import MEASURES, parse_scenario
@@ -350,7 +350,6 @@ def _member_parts(folder: Path) -> pd.DataFrame | None:
 
 
 SWEEP_DELAYS = ("all_delay_s", "mainline_delay_s", "ramp_delay_s")
-SETTINGS = ("duration_s", "step_length_s", "drain_s", "lanechange_duration_s")
 SWEEP_PER_RUN = (  # means per run; SAFETY counts are summed over the seeds
     "platoon_vehicles",
     "short_runs_let_go",
@@ -381,7 +380,10 @@ def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
     comc = runs[kinds == CaseKind.COMC]
     if comc.empty or base.empty:
         return pd.DataFrame()
-    g = comc.groupby([*key, "case", "rho_planned"])
+    # a --faults sweep's levels are rows of their own (one base for all of them)
+    levels = ["faults"] if "faults" in comc else []
+    comc = comc.assign(**{c: comc[c].fillna("none") for c in levels})
+    g = comc.groupby([*key, "case", "rho_planned", *levels])
     gv = comc[valid[comc.index]].groupby(g.keys)
     table = gv[list(SWEEP_DELAYS)].mean().reindex(g.size().index).add_prefix("comc_")
     table.insert(0, "seeds", gv.size().reindex(g.size().index).fillna(0).astype(int))

@@ -163,7 +163,7 @@ class Scenario:
     ) -> Scenario:
         """The scenario at another CAV penetration, planned rho and/or faults, for sweeps.
 
-        Its name says what changed (``2C-cav50``, ``2C-rho0.2``, ``2C-loss0.05``) so that its
+        Its name says what changed (``2C-cav50``, ``2C-rho0.2``, ``2C-faults-loss0.05``) so that its
         runs get folders of their own; ``family`` keeps the original name for the sweep tables.
         """
         changes: dict[str, Any] = {}

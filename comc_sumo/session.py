@@ -410,6 +410,14 @@ class LibsumoSimulator:
         v = self._veh
         return VehicleState(edge, v.getLaneIndex(veh), v.getLanePosition(veh), v.getSpeed(veh))
 
+    def present(self, veh: str) -> bool:
+        """Whether the vehicle is still in the simulation (a teleporting one is, with no state)."""
+        try:
+            self._veh.getRoadID(veh)
+        except self._lib.TraCIException:
+            return False
+        return True
+
     # -- showing: colours in sumo-gui (nothing in libsumo, which has no window) ----------
     def show(self, veh: str, role: str | None) -> None:
         """Colour a vehicle by its role (F red, platoon blue); None: its own colour back."""

@@ -131,8 +131,8 @@ class VehicleType:
         return "".join(f' {k}="{v}"' for k, (v, default) in attrs.items() if v != default)
 
 
-# the human driver: Krauss with SUMO's driver imperfection, 10 % desired-speed spread
 CAV_DEFAULT = VehicleType()  # the study's CAV (spec Table 2)
+# the human driver: Krauss with SUMO's driver imperfection, 10 % desired-speed spread
 HUMAN_DEFAULT = VehicleType(
     speed_dev=0.1, v_class=HUMAN_VCLASS, car_follow_model="Krauss", sigma=0.5
 )

@@ -20,6 +20,7 @@ class FakeSimulator:
         self.watching: set[str] = set()
         self.permissions: dict[tuple[str, int], tuple[str, ...]] = {}
         self.commands: list[tuple] = []
+        self.teleporting: set[str] = set()  # in the simulation, with no state
 
     # -- set-up ----------------------------------------------------------------------------
     def put(self, veh: str, edge: str, lane: int, pos_m: float, speed_mps: float, vtype="cav"):
@@ -63,6 +64,9 @@ class FakeSimulator:
 
     def state(self, veh):
         return self.vehicles.get(veh)
+
+    def present(self, veh):
+        return veh in self.vehicles or veh in self.teleporting
 
     def lane_states(self, lane_id):
         edge, lane = lane_id.rsplit("_", 1)

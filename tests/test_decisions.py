@@ -455,3 +455,23 @@ def test_a_member_held_to_the_end_of_the_acceleration_lane_fails_with_its_lane_c
     ctl.step()
     assert m.failed and not m.merged
     assert ("lc_mode", "r0", 1621) in sim.commands and ("speed", "r0", -1) in sim.commands
+
+
+def test_the_guard_holds_a_member_on_the_step_before_it_reaches_the_acceleration_lane():
+    ctl, sim = _released()
+    x = site.STUDY.mp_x - 0.5 * V * sim.step_length_s  # onto the acceleration lane this step
+    sim.put_ramp("r0", x - site.STUDY.wp_x + site.STUDY.wp_pos_m, V)
+    sim.put_mainline("m", site.STUDY.mp_x + PARAMS.length_m + 2.0, V)  # close ahead at MP
+    sim.commands.clear()
+    ctl.step()
+    assert ("lc_mode", "r0", 0) in sim.commands and ctl.cycle.members[0].held
+
+
+def test_a_member_teleporting_mid_cycle_is_failed_and_handed_back():
+    ctl, sim = _released()
+    del sim.vehicles["r0"]
+    sim.teleporting.add("r0")
+    sim.commands.clear()
+    ctl.step()
+    m = ctl.cycle.members[0]
+    assert m.failed and ("speed_factor", "r0", 1.0) in sim.commands

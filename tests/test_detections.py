@@ -1,14 +1,12 @@
 """What the controller sees going wrong, and what it does: on hand-made states and a fake
 simulator, no SUMO (issue 16, item 2)."""
 
-import math
-
 from fakes import FakeSimulator
 from test_decisions import PARAMS, WP, P, _release_time, queued_controller
 
 from comc_sumo import site
 from comc_sumo.controller import detections as det
-from comc_sumo.controller.commands import Commands, RepeatedReleases
+from comc_sumo.controller.commands import RELEASE_SENDS, RESEND_AFTER_S, Commands, RepeatedReleases
 from comc_sumo.controller.simulator import VehicleState
 from comc_sumo.controller.state import Abort, Member, Outcome, Phase
 from comc_sumo.faults import FaultSettings, FaultyLink
@@ -81,7 +79,7 @@ def test_a_member_standing_at_the_wp_after_its_launch_time_gets_its_go_again():
     c = ctl.cycle
     m0 = c.members[0]
     assert _sends(sim, "cancel_stop", m0.veh) == 1
-    sim.time_s = max(m0.ref.t0, m0.t_launched) + det.RESEND_AFTER_S + 0.6
+    sim.time_s = max(m0.ref.t0, m0.t_launched) + RESEND_AFTER_S + 0.6
     ctl.step()  # r0 still stands at the WP: its "go" never arrived
     assert _sends(sim, "cancel_stop", m0.veh) == 2
     assert _sends(sim, "cancel_stop", c.members[1].veh) == 1  # not at the WP: waits its turn
@@ -113,16 +111,6 @@ def test_f_running_ahead_of_its_braking_reference_ends_the_cycle_before_anyone_l
     assert {row[1] for row in lifted} == set(c.banned)
 
 
-def test_f_off_the_outer_lane_ends_the_cycle():
-    ctl, sim = queued_controller()
-    c = ctl.cycle
-    st = sim.vehicles["F"]
-    sim.put_mainline("F", site.STUDY.mainline_x(st.edge, st.pos_m), st.speed_mps, lane="inner")
-    sim.time_s += 0.1
-    ctl.step()
-    assert ctl.cycle is None and c.reason == Abort.F_LEFT_LANE.value
-
-
 def _member(veh="m"):
     ref = launch_to_arrive(site.STUDY.wp_x, site.STUDY.mp_x, 30.0, P.v_c_mps, 1.3)
     return Member(veh=veh, k=0, x_start=site.STUDY.wp_x, ref=ref, t_due_mp=30.0, accel_before=2.6)
@@ -138,14 +126,14 @@ def test_releasing_messages_go_out_again_until_the_vehicle_has_left():
         if k == 35:
             del sim.vehicles["m"]  # it left the network
         repeat.step()
-    # sent at 0 s and once a second after, to 3.0 s (one to go at 3.5 s: gone by then)
+    # sent at 0 s and once a second after, to 3.0 s (the one due at 4.0 s finds it gone)
     assert _sends(sim, "speed_factor", "m") == 4
     sim.put_mainline("f", 2100.0, 20.0)
     repeat.release_facilitating("f", 1621)
     for k in range(40, 200):
         sim.time_s = 0.1 * k
         repeat.step()
-    assert _sends(sim, "lc_mode", "f") == det.RELEASE_SENDS
+    assert _sends(sim, "lc_mode", "f") == RELEASE_SENDS
 
 
 def test_a_vehicle_whose_releases_were_all_lost_is_counted_as_left_under_command():
@@ -159,4 +147,47 @@ def test_a_vehicle_whose_releases_were_all_lost_is_counted_as_left_under_command
     del sim.vehicles["m"], sim.vehicles["n"]  # both left the network
     link.close()
     assert link.summary()["fault_left_under_command"] == 1
-    assert math.isfinite(link.summary()["fault_messages_sent"])
+
+
+def test_a_teleporting_vehicle_gets_its_repeats_when_it_is_back():
+    sim = FakeSimulator(0.0)
+    sim.put_mainline("m", 2100.0, 20.0)
+    repeat = RepeatedReleases(Commands(sim, PARAMS, 1.3), sim)
+    repeat.hand_back(_member())
+    state = sim.vehicles.pop("m")
+    sim.teleporting.add("m")  # gone from the lanes for 3 s, still in the simulation
+    for k in range(1, 120):
+        sim.time_s = 0.1 * k
+        if k == 30:
+            sim.teleporting.discard("m")
+            sim.vehicles["m"] = state
+        repeat.step()
+    assert _sends(sim, "speed_factor", "m") == RELEASE_SENDS
+
+
+def test_a_vehicle_commanded_again_drops_its_pending_releases():
+    sim = FakeSimulator(0.0)
+    sim.put_mainline("f", 1500.0, 30.0)
+    repeat = RepeatedReleases(Commands(sim, PARAMS, 1.3), sim)
+    repeat.release_facilitating("f", 1621)  # an aborted cycle's F ...
+    sim.time_s = 1.5
+    repeat.step()
+    repeat.take_facilitating("f")  # ... appointed again: its old mode must not come back
+    for k in range(16, 120):
+        sim.time_s = 0.1 * k
+        repeat.step()
+    modes = [row[2] for row in sim.commands if row[0] == "lc_mode" and row[1] == "f"]
+    assert modes == [1621, 1621, 0]
+
+
+def test_compliance_is_drawn_once_per_vehicle():
+    sim = FakeSimulator(0.0)
+    sim.put_ramp("r", 400.0, 0.0)
+    link = FaultyLink(Commands(sim, PARAMS, 1.3), FaultSettings(noncompliant=0.5), seed=1)
+    drawn = link._compliance_rng.bit_generator.state["state"]["state"]
+    for _ in range(5):
+        link.launch("r")  # a "go" sent again is not another draw
+    assert link._compliance_rng.bit_generator.state["state"]["state"] != drawn
+    after_one = link._compliance_rng.bit_generator.state
+    link.launch("r")
+    assert link._compliance_rng.bit_generator.state == after_one

@@ -12,13 +12,14 @@ import itertools
 from collections.abc import Iterable, Sequence
 
 from comc_sumo.controller.decisions import TIME_EPS_S
-from comc_sumo.controller.detections import RELEASE_SENDS, RESEND_AFTER_S
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
 from comc_sumo.site import BANNED_CHANGE_CLASSES, Site
 from comc_sumo.vehicles import CAV_TYPE_ID, HUMAN_VCLASS, QUEUE_TYPE_ID
 
+RESEND_AFTER_S = 1.0  # a command seen not to take effect, or a releasing one, goes out again
+RELEASE_SENDS = 8  # "hand back", "release F" and "let go" go out this often, RESEND_AFTER_S apart
 # lane-change mode 0: no changes at all (F for its whole cycle, a member the guard holds)
 NO_LANE_CHANGES = 0
 
@@ -101,11 +102,9 @@ class Commands:
         """Hold this speed next step; SUMO's safety checks stay on."""
         self.sim.command_speed(veh, speed_mps)
 
-    def hold_merge(self, veh: str) -> int:
-        """A member stays on the acceleration lane for now; returns its lane-change mode."""
-        before = self.sim.lane_change_mode(veh)
+    def hold_merge(self, veh: str) -> None:
+        """A member stays on the acceleration lane for now."""
         self.sim.set_lane_change_mode(veh, NO_LANE_CHANGES)
-        return before
 
     def allow_merge(self, veh: str, lc_mode: int) -> None:
         self.sim.set_lane_change_mode(veh, lc_mode)
@@ -128,18 +127,35 @@ def ban_lanes(site: Site, x0: float, x1: float) -> Sequence[str]:
 
 class RepeatedReleases:
     """The controller's commands with the releasing ones ("hand back", "release F", "let go")
-    sent ``RELEASE_SENDS`` times, ``RESEND_AFTER_S`` apart, to a vehicle still in the network:
-    a lost one must not leave a vehicle under command. Each is harmless when repeated. Every
-    other command passes straight through (the same methods as :class:`Commands`)."""
+    sent ``RELEASE_SENDS`` times, ``RESEND_AFTER_S`` apart: a lost one must not leave a vehicle
+    under command. Each is harmless when repeated; a vehicle that teleports gets its repeats
+    when it is back, one that has left gets no more, and one commanded again (appointed F,
+    launched, queued) has its pending repeats dropped. Every other command passes straight
+    through (the same methods as :class:`Commands`)."""
 
     def __init__(self, commands, sim: Simulator) -> None:
         self._commands, self.sim = commands, sim
-        self._due: list[tuple[float, int, int, str, str, tuple]] = []  # a heap by due time
+        self._due: list[tuple[float, int, int, int, str, str, tuple]] = []  # a heap by due time
         self._order = itertools.count()
+        self._generation: dict[str, int] = {}  # repeats of an older generation are dropped
 
     def __getattr__(self, name: str):
         return getattr(self._commands, name)
 
+    # -- commanding again: what was pending for the vehicle is void ------------------------
+    def take_facilitating(self, f: str) -> int:
+        self._void(f)
+        return self._commands.take_facilitating(f)
+
+    def launch(self, veh: str) -> float:
+        self._void(veh)
+        return self._commands.launch(veh)
+
+    def queue_at_wp(self, veh: str, ramp_edge: str, wp_pos_m: float) -> None:
+        self._void(veh)
+        self._commands.queue_at_wp(veh, ramp_edge, wp_pos_m)
+
+    # -- releasing, repeated -----------------------------------------------------------------
     def hand_back(self, m: Member) -> None:
         self._send("hand_back", m.veh, (m,))
 
@@ -149,16 +165,28 @@ class RepeatedReleases:
     def let_go(self, veh: str) -> None:
         self._send("let_go", veh, (veh,))
 
+    def _void(self, veh: str) -> None:
+        if veh in self._generation:
+            self._generation[veh] += 1
+
     def _send(self, name: str, veh: str, args: tuple, sends_left: int = RELEASE_SENDS) -> None:
         getattr(self._commands, name)(*args)
-        if sends_left > 1:
+        self._repeat_later(name, veh, args, sends_left - 1)
+
+    def _repeat_later(self, name: str, veh: str, args: tuple, sends_left: int) -> None:
+        if sends_left > 0:
             due = self.sim.time_s + RESEND_AFTER_S
-            heapq.heappush(self._due, (due, next(self._order), sends_left - 1, name, veh, args))
+            gen = self._generation.setdefault(veh, 0)
+            heapq.heappush(self._due, (due, next(self._order), gen, sends_left, name, veh, args))
 
     def step(self) -> None:
-        """Send the repeats that are due, to vehicles still in the network."""
+        """Send the repeats that are due."""
         t = self.sim.time_s
         while self._due and self._due[0][0] <= t + TIME_EPS_S:
-            _, _, left, name, veh, args = heapq.heappop(self._due)
-            if self.sim.state(veh) is not None:
+            _, _, gen, left, name, veh, args = heapq.heappop(self._due)
+            if gen != self._generation.get(veh) or not self.sim.present(veh):
+                continue
+            if self.sim.state(veh) is None:  # teleporting: when it is back
+                self._repeat_later(name, veh, args, left)
+            else:
                 self._send(name, veh, args, left)

@@ -49,8 +49,9 @@ from comc_sumo.vehicles import CAV_DEFAULT, HUMAN_TYPE_ID, VehicleType
 Queue = list[tuple[str, VehicleState]]
 
 # A controlled run's identity carries this: it moves whenever the controller's behaviour does
-# within one package version, so older CoMC runs are simulated again (2: the merge guard).
-CONTROLLER_REVISION = 2
+# within one package version, so older CoMC runs are simulated again (2: the merge guard; 3: the
+# guard from the step before the acceleration lane, fault detections, repeated releases).
+CONTROLLER_REVISION = 3
 
 
 @dataclass(frozen=True)
@@ -219,6 +220,7 @@ class CoMCController:
             elif self.sim.depart_edge(veh) == self.site.ramp_edge:
                 if self.counters.flushed:
                     self.counters.flushed += 1  # the controller has stood down: drive on
+                    self.ramp.released.add(veh)
                 elif not self.activation.on:
                     self.ramp.released.add(veh)  # CoMC is off: it merges by itself
                 else:
@@ -230,7 +232,7 @@ class CoMCController:
         c = self.cycle
         if c is None:
             return {}
-        return {m.veh: max(m.ref.t0, m.t_launched) for m in c.members if not m.settled}
+        return {m.veh: max(m.ref.t0 + c.shift_s, m.t_launched) for m in c.members if not m.settled}
 
     def _queue(self, ramp: list[tuple[str, VehicleState]]) -> tuple[Queue, bool]:
         """The registered queue head first, and whether a human driver closed it."""

@@ -372,8 +372,9 @@ def member_status(
     speed_mps: float,
     merge_end_x: float,
 ) -> MemberStatus:
-    """A released member's situation this step. A member standing on the acceleration lane
-    (behind one stuck at its end) has left its trajectory for good."""
+    """A released member's situation this step. A member the guard holds that stands on the
+    acceleration lane (behind one stuck at its end) has left its trajectory for good: the
+    caller passes a held member's speed, an infinite one for any other."""
     if on_mainline_section and on_through_lane:
         return MemberStatus.MERGED
     if on_mainline_section and (

@@ -3,26 +3,28 @@
 A command can be lost, late or ignored (``comc_sumo.faults``); the controller never hears so.
 It learns it from what the vehicles report and do: a ramp CAV that does not report the queue
 mode has not received its queue command, a member standing at the WP after its "go" has not
-received it, a facilitating vehicle running ahead of its braking reference is not slowing, one
-off the outer lane is not keeping it. The core and the cycle runner act on these (send again,
-abort the cycle cleanly); ``docs/faults.md`` says why each threshold sits where it does.
+received it, a facilitating vehicle running ahead of its braking reference is not slowing.
+The core and the cycle runner act on these (send again, abort the cycle cleanly);
+``docs/faults.md`` says why each threshold sits where it does.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
+from comc_sumo.controller.commands import RESEND_AFTER_S
 from comc_sumo.controller.decisions import QUEUE_SPEED_MPS, WP_SLACK_M
 from comc_sumo.controller.simulator import VehicleState
 
-RESEND_AFTER_S = 1.0  # a command seen not to take effect is sent again this long after the last
 # a vehicle switched to the queue type (Krauss: in collision under minGap) needs minGap and
 # this much more behind the one ahead; W99 creeps closer than minGap into a standing queue
 SAFE_SWITCH_MARGIN_M = 0.5
-STOP_MARGIN_M = 5.0  # a stop is set only this far beyond the braking distance (SUMO refuses it)
+# a stop is set only this far beyond the braking distance (SUMO refuses one within it), with
+# room for a command that arrives up to LATE_COMMAND_S later
+STOP_MARGIN_M = 5.0
+LATE_COMMAND_S = 2.0
 F_CHECK_S = 3.0  # F is judged against its braking reference from this long after braking began
 F_AHEAD_ALARM_M = 10.0  # F this far ahead of its reference is not slowing: the gap won't open
-RELEASE_SENDS = 8  # "hand back", "release F" and "let go" go out this often, RESEND_AFTER_S apart
 
 
 def queue_command_missing(
@@ -43,7 +45,8 @@ def queue_command_missing(
     out = []
     for k, (veh, st) in enumerate(rows):
         mode = modes.get(veh)
-        braking_m = st.speed_mps**2 / (2 * decel_mps2) + STOP_MARGIN_M
+        braking_m = st.speed_mps * (st.speed_mps / (2 * decel_mps2) + LATE_COMMAND_S)
+        braking_m += STOP_MARGIN_M
         if mode is None or mode == queue_mode or st.pos_m > wp_pos_m - braking_m:
             continue
         if k and rows[k - 1][1].pos_m - length_m - st.pos_m < min_gap_m + SAFE_SWITCH_MARGIN_M:
@@ -70,8 +73,3 @@ def f_not_slowing(t: float, t_brake: float, x_f: float, x_ref: float) -> bool:
     """F, braking since ``t_brake`` towards v_C, runs ``F_AHEAD_ALARM_M`` ahead of its
     reference: it does not follow its speed commands (lost, or ignored)."""
     return t - t_brake >= F_CHECK_S and x_f - x_ref > F_AHEAD_ALARM_M
-
-
-def off_outer_lane(lane: int, outer_lane: int) -> bool:
-    """F left the outer lane: its lane-keeping command did not reach it, or was ignored."""
-    return lane != outer_lane

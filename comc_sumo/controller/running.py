@@ -53,10 +53,12 @@ class CycleRunner:
         if f_state is None:
             return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
         x_f = self.site.mainline_x(f_state.edge, f_state.pos_m)
-        if c.phase is Phase.FACILITATING:  # nobody launched yet: a cycle F spoils ends now
-            reason = self._f_not_following(c, t, x_f, f_state)
-            if reason is not None:
-                return self.end(c, Ending(Outcome.ABORTED, reason.value), t)
+        if (  # nobody launched yet: a cycle whose F does not slow ends now
+            c.phase is Phase.FACILITATING
+            and c.f_ref is not None
+            and det.f_not_slowing(t, c.t_brake, x_f, c.f_ref.x(t))
+        ):
+            return self.end(c, Ending(Outcome.ABORTED, Abort.F_NOT_SLOWING.value), t)
         self._note_crossings(c, t, states, x_f)
         t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
         if self.strategy.appointment.adapts_facilitating:
@@ -71,15 +73,6 @@ class CycleRunner:
             self._next_trace = t + self.cfg.trace_every_s
             self.recorder.record_trace(c, t, states)
         return True
-
-    def _f_not_following(self, c: Cycle, t: float, x_f: float, st: VehicleState) -> Abort | None:
-        """Why F is seen not to follow its commands (lost or ignored), if it is."""
-        section = self.site.section_by_edge.get(st.edge)
-        if section is not None and det.off_outer_lane(st.lane, section.outer_lane):
-            return Abort.F_LEFT_LANE
-        if c.f_ref is not None and det.f_not_slowing(t, c.t_brake, x_f, c.f_ref.x(t)):
-            return Abort.F_NOT_SLOWING
-        return None
 
     def _note_crossings(self, c: Cycle, t: float, states: States, x_f: float) -> None:
         if math.isnan(c.t_pass_d_star) and x_f >= self.site.mp_x - c.appointment.d_star_m:
@@ -234,14 +227,17 @@ class CycleRunner:
 
     # -- RELEASED / MERGING: steer the members until each has merged or failed --------------
     def _merging(self, c: Cycle, t: float, t_f_pred: float, states: States):
-        shift = t_f_pred - c.t_f_pred_at_release  # the schedule moves with F's arrival
+        c.shift_s = shift = t_f_pred - c.t_f_pred_at_release  # the schedule moves with F
         phase = c.phase
+        outer = _LazyRows(self._merge_area_rows)  # the outer lane, read once a step if needed
         for m in c.members:
             if m.settled:
                 continue
             st = states.get(m.veh)
-            if st is None:
+            if st is None:  # gone, or teleporting: failed, and handed back if it is still there
                 m.failed = True
+                if self.sim.present(m.veh):
+                    self.commands.hand_back(m)
                 continue
             section = self.site.section_by_edge.get(st.edge)
             x = self.site.mainline_x(st.edge, st.pos_m)
@@ -250,7 +246,7 @@ class CycleRunner:
                 on_main,
                 on_main and st.lane >= section.outer_lane,
                 x,
-                st.speed_mps,
+                st.speed_mps if m.held else math.inf,
                 self.site.merge_end_x,
             )
             if status is dec.MemberStatus.MERGED:
@@ -262,8 +258,9 @@ class CycleRunner:
             else:
                 v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
                 v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
-                if on_main:  # on the acceleration lane: merge only where the gap holds
-                    v = self._guard_merge(m, st, x, v)
+                # on the acceleration lane, or onto it this step: merge only where the gap holds
+                if on_main or x + st.speed_mps * self.dt >= self.site.mp_x:
+                    v = self._guard_merge(m, st, x, v, outer.get())
                 self.commands.steer(m.veh, v)
         if c.pending:  # after the members: a member launched now is watched from next step
             self._launch_pending(c, t, shift)
@@ -294,11 +291,12 @@ class CycleRunner:
         )
         self.commands.hand_back(m)
 
-    def _guard_merge(self, m: Member, st: VehicleState, x: float, v_track: float) -> float:
+    def _guard_merge(
+        self, m: Member, st: VehicleState, x: float, v_track: float, rows: list
+    ) -> float:
         """Hold a member on the acceleration lane while its merge would be tighter than the
-        minimum (it drops back behind a close leader); returns the speed to command."""
-        reach = dec.MERGE_GUARD_REACH_M
-        rows = self._outer_lane_rows(x - reach, x + reach)
+        minimum (it drops back behind a close leader); returns the speed to command.
+        ``rows``: the outer lane along the merging area, as (id, x, speed)."""
         length = self.params.length_m
         ahead = dec.nearest_ahead(rows, x, exclude=m.veh)
         behind = dec.nearest_behind(rows, x, exclude=m.veh)
@@ -310,9 +308,9 @@ class CycleRunner:
         )
         # hold and allow go out every step: a lost one must not let it cut in, or keep it
         if not (ok_leader and ok_follower):
-            mode_before = self.commands.hold_merge(m.veh)
             if m.lc_mode_own is None:
-                m.lc_mode_own = mode_before
+                m.lc_mode_own = self.sim.lane_change_mode(m.veh)
+            self.commands.hold_merge(m.veh)
             m.merge_holds += not m.held
             m.held = True
         elif m.lc_mode_own is not None:
@@ -320,6 +318,10 @@ class CycleRunner:
             m.held = False
         need_m = min_gap_s * st.speed_mps
         return dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
+
+    def _merge_area_rows(self) -> list[tuple[str, float, float]]:
+        reach = dec.MERGE_GUARD_REACH_M
+        return self._outer_lane_rows(self.site.mp_x - reach, self.site.merge_end_x + reach)
 
     def _outer_lane_rows(self, x0: float, x1: float) -> list[tuple[str, float, float]]:
         """(id, x, speed) of every vehicle on the outer mainline lane between x0 and x1."""
@@ -346,17 +348,29 @@ class CycleRunner:
         c.n_released -= len(c.pending)
         c.pending.clear()
         self.commands.lift_ban(c.banned)
-        if self.sim.state(c.facilitating) is not None:
+        if self.sim.present(c.facilitating):  # teleporting or not
             self.commands.release_facilitating(c.facilitating, c.lc_mode_before)
         for m in c.members:
             if not m.settled:
                 m.failed = True
-                if self.sim.state(m.veh) is not None:
+                if self.sim.present(m.veh):
                     self.commands.hand_back(m)
         involved = {c.facilitating, c.leader, *c.followers, *(m.veh for m in c.members)}
-        self.commands.unwatch(v for v in involved if v and self.sim.state(v) is not None)
+        self.commands.unwatch(v for v in involved if v and self.sim.present(v))
         c.outcome = ending.outcome
         c.reason = "; ".join(r for r in (c.reason, ending.reason) if r)
         c.phase = Phase.ABORTED if ending.outcome is Outcome.ABORTED else Phase.DONE
         c.t_end = t
         return False
+
+
+class _LazyRows:
+    """A simulator reading made at most once, and only when first asked for."""
+
+    def __init__(self, read) -> None:
+        self._read, self._rows = read, None
+
+    def get(self) -> list:
+        if self._rows is None:
+            self._rows = self._read()
+        return self._rows

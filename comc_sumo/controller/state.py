@@ -6,7 +6,7 @@ A merging cycle moves through the phases (spec 1, 3, 5)::
     RELEASED     --first member on the mainline--> MERGING
     MERGING      --every member merged or failed, F past MP--> DONE
     any          --F lost, gap gone, platoon gone, timeout, end of run--> ABORTED
-    FACILITATING --F not slowing, F off the outer lane--> ABORTED
+    FACILITATING --F not slowing--> ABORTED
 
 The controller is idle when it has no cycle; at most one cycle runs at a time.
 """
@@ -47,7 +47,6 @@ class Abort(Enum):
 
     F_LOST = "facilitating vehicle lost"
     F_NOT_SLOWING = "facilitating vehicle not slowing"
-    F_LEFT_LANE = "facilitating vehicle left the outer lane"
     HEAD_LEFT = "platoon head left the ramp"
     GAP_NOT_FORMED = "gap not formed"
     PLATOON_LEFT = "platoon left the WP"
@@ -171,6 +170,7 @@ class Cycle:
     t_l_mp: float = math.nan
     t_release: float = math.nan
     t_f_pred_at_release: float = math.nan
+    shift_s: float = 0.0  # how much later than at release F is now predicted at MP
     gap_pred_at_release_s: float = math.nan
     n_released: int = 0
     members: list[Member] = field(default_factory=list)
