@@ -24,6 +24,7 @@ import pandas as pd
 from comc_sumo import layout, measure, site
 from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.controller.core import CONTROLLER_REVISION
 from comc_sumo.degradation import write_degradation
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import CASE_KEYS, SETTINGS, made_by, package_version, setting
@@ -93,6 +94,13 @@ def read_summaries(out: Path, log=_logger.warning) -> pd.DataFrame:
             f"left out {int(other.sum())} run(s) under {out} made by {versions} (this is "
             f"{current}); redo them with --force to include them"
         )
+    stale = ~other & runs.apply(_other_controller, axis=1)
+    if stale.any():
+        log(
+            f"left out {int(stale.sum())} CoMC run(s) under {out} made by an older controller "
+            f"(revision other than {CONTROLLER_REVISION}); the run command redoes them"
+        )
+    other |= stale
     moved = ~other & ~runs.apply(_in_its_folder, axis=1)
     if moved.any():
         log(
@@ -108,6 +116,16 @@ def read_summaries(out: Path, log=_logger.warning) -> pd.DataFrame:
 def _made_by(run: pd.Series) -> str:
     versions = made_by(run.to_dict())
     return f"comc_sumo {versions['package_version']}, SUMO {versions['sumo_version']}"
+
+
+def _other_controller(run: pd.Series) -> bool:
+    """A CoMC run whose identity names another controller revision than this one's."""
+    identity = run.get("identity")
+    if not isinstance(identity, dict) or identity.get("case") is None:
+        return False
+    if kind_of(identity["case"]) is not CaseKind.COMC:
+        return False
+    return identity.get("controller_revision") != CONTROLLER_REVISION
 
 
 def _in_its_folder(run: pd.Series) -> bool:

@@ -127,6 +127,23 @@ def test_report_leaves_out_runs_of_another_version(tmp_path, capsys):
     assert table.loc[0, "runs"] == 1
 
 
+def test_report_leaves_out_comc_runs_of_an_older_controller(tmp_path, capsys):
+    argv = ["--scenario", "1A", "--cases", "comc", "--seeds", "1", "--duration", "60"]
+    assert main([*argv, "--out", str(tmp_path), "--workers", "1"]) == 0
+    older = layout.run_folder(tmp_path, "1A", "comc", 7)
+    shutil.copytree(layout.run_folder(tmp_path, "1A", "comc", 1), older)
+    data = json.loads((older / "summary.json").read_text())
+    data["identity"].pop("controller_revision")  # made before the revision was recorded
+    data["identity"]["seed"] = data["seed"] = 7
+    (older / "summary.json").write_text(json.dumps(data))
+    from comc_sumo.report import write_report
+
+    capsys.readouterr()
+    table = write_report(tmp_path)
+    assert "left out 1 CoMC run(s)" in capsys.readouterr().out
+    assert table.loc[0, "runs"] == 1
+
+
 class _BrokenPool:
     """An executor whose every future fails as a pool with a dead worker does."""
 
