@@ -77,6 +77,7 @@ def _kind_level(label: str) -> tuple[str, float]:
 
 
 def degradation_markdown(table: pd.DataFrame) -> str:
+    """The degradation table as the README and docs/faults.md show it."""
     head = (
         "| scenario | case | faults | seeds | merged in the gap | cycles completed / partial / "
         "aborted per run | collisions | teleports | not inserted | left under command "

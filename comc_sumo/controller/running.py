@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller import detections as det
 from comc_sumo.controller.commands import Commands
+from comc_sumo.controller.guard import MergeGuard
 from comc_sumo.controller.recorder import Recorder
 from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import Abort, Cycle, Ending, Member, Outcome, Phase, RampBook
@@ -41,6 +42,7 @@ class CycleRunner:
         self.a_launch = a_launch_mps2
         self.dt = sim.step_length_s
         self._next_trace = 0.0
+        self.guard = MergeGuard(sim, commands, params, cfg)
         self._handlers = {
             Phase.FACILITATING: self._facilitating,
             Phase.RELEASED: self._merging,
@@ -229,7 +231,7 @@ class CycleRunner:
     def _merging(self, c: Cycle, t: float, t_f_pred: float, states: States):
         c.shift_s = shift = t_f_pred - c.t_f_pred_at_release  # the schedule moves with F
         phase = c.phase
-        outer = _LazyRows(self._merge_area_rows)  # the outer lane, read once a step if needed
+        self.guard.new_step()
         for m in c.members:
             if m.settled:
                 continue
@@ -260,7 +262,7 @@ class CycleRunner:
                 v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
                 # on the acceleration lane, or onto it this step: merge only where the gap holds
                 if on_main or x + st.speed_mps * self.dt >= self.site.mp_x:
-                    v = self._guard_merge(m, st, x, v, outer.get())
+                    v = self.guard.judge(m, st, x, v)
                 self.commands.steer(m.veh, v)
         if c.pending:  # after the members: a member launched now is watched from next step
             self._launch_pending(c, t, shift)
@@ -278,7 +280,7 @@ class CycleRunner:
             m.new_leader, m.gap_leader_s = lead[0], lead[1] / speed
         # F can be n cooperative headways behind the first member: look along the outer lane
         reach_m = (c.n_released + 2) * c.plan.h_c_s * c.plan.v_c_mps + dec.FOLLOWER_REACH_EXTRA_M
-        foll = self._outer_lane_follower(m.veh, x, reach_m)
+        foll = self.guard.outer_lane_follower(m.veh, x, reach_m)
         if foll is not None:
             m.new_follower, gap_m, f_speed = foll
             m.gap_follower_s = gap_m / max(f_speed, dec.MIN_SPEED_MPS)
@@ -290,55 +292,6 @@ class CycleRunner:
             min_time_gap_s=self.cfg.min_merge_time_gap_s,
         )
         self.commands.hand_back(m)
-
-    def _guard_merge(
-        self, m: Member, st: VehicleState, x: float, v_track: float, rows: list
-    ) -> float:
-        """Hold a member on the acceleration lane while its merge would be tighter than the
-        minimum (it drops back behind a close leader); returns the speed to command.
-        ``rows``: the outer lane along the merging area, as (id, x, speed)."""
-        length = self.params.length_m
-        ahead = dec.nearest_ahead(rows, x, exclude=m.veh)
-        behind = dec.nearest_behind(rows, x, exclude=m.veh)
-        leader = ahead and dec.Neighbour(ahead[0], ahead[1] - length - x, ahead[2])
-        follower = behind and dec.Neighbour(behind[0], x - length - behind[1], behind[2])
-        min_gap_s = self.cfg.min_merge_time_gap_s + dec.MERGE_GUARD_MARGIN_S
-        ok_leader, ok_follower = dec.merge_clear(
-            st.speed_mps, leader, follower, self.cfg.lanechange_duration_s / 2, min_gap_s
-        )
-        # hold and allow go out every step: a lost one must not let it cut in, or keep it
-        if not (ok_leader and ok_follower):
-            if m.lc_mode_own is None:
-                m.lc_mode_own = self.sim.lane_change_mode(m.veh)
-            self.commands.hold_merge(m.veh)
-            m.merge_holds += not m.held
-            m.held = True
-        elif m.lc_mode_own is not None:
-            self.commands.allow_merge(m.veh, m.lc_mode_own)
-            m.held = False
-        need_m = min_gap_s * st.speed_mps
-        return dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
-
-    def _merge_area_rows(self) -> list[tuple[str, float, float]]:
-        reach = dec.MERGE_GUARD_REACH_M
-        return self._outer_lane_rows(self.site.mp_x - reach, self.site.merge_end_x + reach)
-
-    def _outer_lane_rows(self, x0: float, x1: float) -> list[tuple[str, float, float]]:
-        """(id, x, speed) of every vehicle on the outer mainline lane between x0 and x1."""
-        return [
-            (other, s.x0 + st.pos_m, st.speed_mps)
-            for s in self.site.sections_overlapping(x0, x1)
-            for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
-        ]
-
-    def _outer_lane_follower(
-        self, veh: str, x: float, range_m: float
-    ) -> tuple[str, float, float] | None:
-        """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
-        best = dec.nearest_behind(self._outer_lane_rows(x - range_m, x), x, exclude=veh)
-        if best is None:
-            return None
-        return best[0], x - self.params.length_m - best[1], best[2]
 
     # -- every way out ---------------------------------------------------------------------
     def end(self, c: Cycle, ending: Ending, t: float) -> bool:
@@ -362,15 +315,3 @@ class CycleRunner:
         c.phase = Phase.ABORTED if ending.outcome is Outcome.ABORTED else Phase.DONE
         c.t_end = t
         return False
-
-
-class _LazyRows:
-    """A simulator reading made at most once, and only when first asked for."""
-
-    def __init__(self, read) -> None:
-        self._read, self._rows = read, None
-
-    def get(self) -> list:
-        if self._rows is None:
-            self._rows = self._read()
-        return self._rows
