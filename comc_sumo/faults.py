@@ -78,6 +78,8 @@ class FaultSettings:
         table: dict[str, Any] = {}
         for item in text.split("+"):
             key, _, value = item.partition("=")
+            if key.strip() in table:
+                raise ParameterError(f"--faults {text!r}: {key.strip()} is given twice")
             try:
                 table[key.strip()] = float(value)
             except ValueError:

@@ -204,6 +204,7 @@ def test_a_faults_sweep_varies_comc_only_and_keeps_one_base():
         ("latency=1", "[faults] has no key 'latency'"),
         ("command_loss=x", "give none or KEY=VALUE"),
         ("command_loss=2", "give a probability in [0, 1]"),
+        ("command_loss=0.05+command_loss=0.2", "command_loss is given twice"),
     ],
 )
 def test_bad_fault_levels_are_one_line(level, says):
