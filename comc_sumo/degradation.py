@@ -27,10 +27,16 @@ def degradation_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The degradation rows of the runs (empty unless some family has two fault levels)."""
     if "faults" not in runs:
         return pd.DataFrame()
-    runs = runs.assign(faults=runs["faults"].fillna("none"))
+    # runs of another penetration or simulation setting are rows of their own
+    same = [c for c in ("cav_penetration", *SETTINGS) if c in runs]
     family = runs.get("scenario_family", runs["scenario"]).fillna(runs["scenario"])
-    runs = runs.assign(scenario_family=family)
-    comc = runs[runs["case"].map(kind_of) == CaseKind.COMC]
+    runs = runs.assign(
+        faults=runs["faults"].fillna("none"),
+        scenario_family=family,
+        **{c: runs[c].fillna(-1.0) for c in same},
+    )
+    kinds = runs["case"].map(kind_of)
+    comc = runs[kinds == CaseKind.COMC]
     if comc.empty or comc.groupby("scenario_family")["faults"].nunique().max() < 2:
         return pd.DataFrame()
     valid = (
@@ -38,11 +44,7 @@ def degradation_table(runs: pd.DataFrame) -> pd.DataFrame:
         if "valid" in runs
         else pd.Series(True, index=runs.index)
     )
-    # runs of another penetration or simulation setting are rows of their own
-    same = [c for c in ("cav_penetration", *SETTINGS) if c in runs]
-    runs[same] = runs[same].fillna(-1.0)
-    comc = runs.loc[comc.index]
-    base = runs[(runs["case"].map(kind_of) == CaseKind.BASE) & valid]
+    base = runs[(kinds == CaseKind.BASE) & valid]
     base_delay = base.groupby(["scenario_family", *same])["all_delay_s"].mean()
     key = ["scenario_family", *same, "case", "faults"]
     g = comc.groupby(key)

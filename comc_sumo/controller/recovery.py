@@ -25,6 +25,8 @@ class Recovery:
         self.commands, self.sim, self.site, self.ramp = commands, sim, site, ramp
         self.wp_pos_m, self.vehicle = wp_pos_m, vehicle
         self._last_sent: dict[str, float] = {}
+        # seen in the queue mode: read no more (they keep it until launched or let go)
+        self._queued: set[str] = set()
         self.resent = {"queue": 0, "launch": 0}
 
     def sent(self, veh: str, t: float) -> None:
@@ -41,8 +43,9 @@ class Recovery:
         standing at the WP after their launch time (``launch_due``: vehicle -> when it was to
         start) get their "go" again."""
         rows = list(ramp)
-        skip = self.ramp.released | self.ramp.human
+        skip = self.ramp.released | self.ramp.human | self._queued
         modes = {veh: self.sim.vehicle_type(veh) for veh, _ in rows if veh not in skip}
+        self._queued.update(veh for veh, mode in modes.items() if mode == QUEUE_TYPE_ID)
         v = self.vehicle
         missing = det.queue_command_missing(
             rows,
