@@ -406,6 +406,29 @@ def test_a_held_member_drops_back_behind_a_close_leader_only():
     assert dec.held_speed(V, dec.Neighbour("L", -3.0, 2.0), False, NEED_M, 2.0) == 0.0
 
 
+def test_a_held_member_keeps_a_speed_it_can_stop_from_before_the_lane_end():
+    end = 1000.0
+    room = end - dec.HELD_STOP_MARGIN_M - 900.0
+    assert dec.stoppable_speed(900.0, end, 1.5) == pytest.approx((2 * 1.5 * room) ** 0.5)
+    assert dec.stoppable_speed(end - dec.HELD_STOP_MARGIN_M, end, 1.5) == 0.0
+    assert dec.stoppable_speed(end, end, 1.5) == 0.0  # past the stopping point: stop
+
+
+def test_the_guard_brings_a_held_member_near_the_lane_end_down_to_a_stoppable_speed():
+    ctl, sim = _released()
+    x = site.STUDY.merge_end_x - 40.0
+    m = ctl.cycle.members[0]
+    sim.time_s = m.t_due_mp + (x - site.STUDY.mp_x) / P.v_c_mps + 3.0  # trajectory at speed
+    _on_acceleration_lane(sim, "r0", x, 20.0)
+    sim.put_mainline("m", x - 5.0, 25.0)  # alongside behind, closing: held
+    sim.commands.clear()
+    ctl.step()
+    assert m.held
+    rate = ControllerConfig().speed_change_rate_mps2
+    bound = dec.stoppable_speed(x, site.STUDY.merge_end_x, rate)
+    assert ("speed", "r0", pytest.approx(bound)) in sim.commands
+
+
 def _released():
     """A cycle of 2C just released."""
     ctl, sim = queued_controller()

@@ -50,8 +50,9 @@ Queue = list[tuple[str, VehicleState]]
 
 # A controlled run's identity carries this: it moves whenever the controller's behaviour does
 # within one package version, so older CoMC runs are simulated again (2: the merge guard; 3: the
-# guard from the step before the acceleration lane, fault detections, repeated releases).
-CONTROLLER_REVISION = 3
+# guard from the step before the acceleration lane, fault detections, repeated releases; 4: a
+# held member keeps a speed it can stop from before the lane's end).
+CONTROLLER_REVISION = 4
 
 
 @dataclass(frozen=True)

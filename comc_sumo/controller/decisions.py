@@ -38,6 +38,7 @@ F_FLOOR_FRACTION = 0.5  # an adapting F slows to no less than this share of v_C
 # the merge guard (docs/design.md#the-merge-guard)
 MERGE_GUARD_MARGIN_S = 0.1  # a member merges only into a predicted gap this much above the minimum
 MERGE_GUARD_REACH_M = 100.0  # outer-lane neighbours are looked for this far either side
+HELD_STOP_MARGIN_M = 5.0  # a held member can stop this far before the acceleration lane's end
 
 
 @dataclass(frozen=True)
@@ -449,6 +450,15 @@ def held_speed(
         return v_track_mps
     opening_mps = max(need_m - leader.gap_m, 0.0) / tau_s
     return min(v_track_mps, max(leader.speed_mps - opening_mps, 0.0))
+
+
+def stoppable_speed(x_m: float, lane_end_x_m: float, decel_mps2: float) -> float:
+    """The highest speed from which a held member still stops ``HELD_STOP_MARGIN_M`` before the
+    end of the acceleration lane at ``decel_mps2``: v = sqrt(2 b s). Held, it may not merge,
+    so it must not arrive at the lane's end at speed (where SUMO's forced merge and the
+    members behind it meet)."""
+    room_m = max(lane_end_x_m - HELD_STOP_MARGIN_M - x_m, 0.0)
+    return math.sqrt(2.0 * decel_mps2 * room_m)
 
 
 def merged_in_gap(

@@ -4,7 +4,8 @@ A member on the acceleration lane, or reaching it this step, may change onto the
 only where the bumper time gaps to its new leader and follower, measured the way a merge is
 (``running.CycleRunner._record_merge``), hold the minimum plus a margin now and half-way
 through the lane change (``decisions.merge_clear``). Otherwise its lane changes are held and,
-behind a leader too close, it drops back (``decisions.held_speed``).
+behind a leader too close, it drops back (``decisions.held_speed``); held, it keeps a speed
+from which it can stop comfortably before the lane's end (``decisions.stoppable_speed``).
 """
 
 from __future__ import annotations
@@ -50,7 +51,11 @@ class MergeGuard:
             self.commands.allow_merge(m.veh, m.lc_mode_own)
             m.held = False
         need_m = min_gap_s * st.speed_mps
-        return dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
+        v = dec.held_speed(v_track, leader, ok_leader, need_m, self.cfg.tracking_tau_s)
+        if m.held:  # comfortably to a stop before the lane's end, not into its end at speed
+            rate = self.cfg.speed_change_rate_mps2
+            v = min(v, dec.stoppable_speed(x, self.site.merge_end_x, rate))
+        return v
 
     def outer_lane_follower(
         self, veh: str, x: float, range_m: float
