@@ -92,6 +92,12 @@ class RunSpec:
             raise ParameterError(f"seed {self.seed} must be >= 0")
         if self.case.is_metered:
             self._check_meter_fits()
+        stall = self.scenario.stall
+        if stall is not None and stall.t_s >= self.duration_s:
+            raise ParameterError(
+                f"{self.scenario.name}: the stall at t = {stall.t_s:g} s comes after the "
+                f"demand ends ({self.duration_s:g} s); give faults.stall.t_s within it"
+            )
 
     def _check_meter_fits(self) -> None:
         """The alinea case needs the project's metered network and settings that fit."""
@@ -150,6 +156,8 @@ def scenario_digest(scenario: Scenario) -> str:
         content["site"] = scenario.site.identity()
     if scenario.faults.any:
         content["faults"] = scenario.faults
+    if scenario.stall is not None:
+        content["stall"] = scenario.stall
     return digest(content)
 
 

@@ -20,6 +20,7 @@ File layout (see ``scenarios/1A.toml``)::
     [site]                           # optional: a straight on-ramp of another geometry
     upstream_m = 1500                # (also merge_area_m, downstream_m, ramp_m, wp_to_mp_m)
     [faults]                         # optional: command_delay_s, command_loss, noncompliant
+    [faults.stall]                   # optional: lane, x_m, t_s, duration_s (comc_sumo.incident)
     [simulation]                     # optional
     lanechange_duration_s = 0        # seconds a lane change takes (default: the package's)
     [reference.plan]                 # optional: the study's plan (v_c_kmh, d_m, n)
@@ -38,6 +39,7 @@ from typing import Any
 
 from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.faults import NO_FAULTS, FaultSettings
+from comc_sumo.incident import Stall
 from comc_sumo.metering import AlineaSettings
 from comc_sumo.params import KMH_PER_MPS, LAUNCH_ACCEL_FRACTION, ModelParams, is_number
 from comc_sumo.paths import SCENARIO_DIR
@@ -137,6 +139,8 @@ class Scenario:
     site: Site = STUDY
     # [faults]: the controller's link to the vehicles (comc_sumo.faults); perfect by default
     faults: FaultSettings = NO_FAULTS
+    # [faults.stall]: a vehicle that stops on the road (comc_sumo.incident); none by default
+    stall: Stall | None = None
 
     def __post_init__(self) -> None:
         if not valid_name(self.name):
@@ -268,7 +272,10 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     lc = _lanechange_duration(data, where, fail)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
-        faults = FaultSettings.from_table(_table(data, "faults", where), where)
+        fault_table = dict(_table(data, "faults", where))
+        stall = fault_table.pop("stall", None)
+        stall = None if stall is None else Stall.from_table(stall, where)
+        faults = FaultSettings.from_table(fault_table, where)
     except ComcError as exc:
         raise ScenarioError(str(exc)) from None
 
@@ -291,6 +298,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         alinea=alinea,
         site=on_ramp,
         faults=faults,
+        stall=stall,
     )
     _check_site_fits(scenario, data, where)
     return scenario
@@ -303,6 +311,11 @@ def _check_site_fits(scenario: Scenario, data: Mapping[str, Any], where: str) ->
     if "alinea" in data:
         try:
             scenario.alinea.check_fits(scenario.site)
+        except ComcError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+    if scenario.stall is not None:
+        try:
+            scenario.stall.section(scenario.site)
         except ComcError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
 

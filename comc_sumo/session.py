@@ -157,6 +157,7 @@ def _option(name: str, value: object, base: Path) -> str:
 
 CONNECT_RETRIES = 30  # seconds for SUMO to open its port (sumo-gui under Xvfb takes a few)
 PROCESS_EXIT_S = 10.0  # how long a closed SUMO process may take to end before it is killed
+LATERAL_EPS_M = 0.01  # a vehicle this far off its lane's centre is changing lanes
 
 
 def _last_line(path: Path) -> str:
@@ -486,6 +487,14 @@ class LibsumoSimulator:
     def stop_at(self, veh: str, edge: str, pos_m: float) -> None:
         """Stop the vehicle at pos on edge until :meth:`cancel_stop` (duration: forever)."""
         self._veh.setStop(veh, edge, pos_m, 0, 1e9)
+
+    def changing_lanes(self, veh: str) -> bool:
+        """Whether the vehicle is in the middle of a (continuous) lane change."""
+        return abs(self._veh.getLateralLanePosition(veh)) > LATERAL_EPS_M
+
+    def stall(self, veh: str, edge: str, pos_m: float, lane: int, duration_s: float) -> None:
+        """The vehicle stops at pos on that lane of edge and stands for duration (an incident)."""
+        self._veh.setStop(veh, edge, pos_m, lane, duration_s)
 
     def cancel_stop(self, veh: str) -> None:
         """Let a vehicle go: resume it if it stands at its stop, else drop the stop."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -25,6 +26,7 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.demand import Arrival, make_arrivals, write_routes
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import RunSpec, run_set, setting
+from comc_sumo.incident import Incident
 from comc_sumo.params import S_PER_H
 from comc_sumo.plan import NoPlan, Plan
 from comc_sumo.scenario import Scenario
@@ -119,6 +121,7 @@ class SimResult:
     end_s: float
     controller: CoMCController | None = None
     meter: metering.Meter | None = None
+    incident: Incident | None = None
 
 
 def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimResult:
@@ -128,17 +131,29 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
     t0 = time.perf_counter()
     log = config_file.parent / layout.SUMO_LOG_FILE
     with SumoSession(config_file, console_log=log, backend=backend) as session:
+        stall = spec.scenario.stall
+        incident = stall and Incident(
+            LibsumoSimulator(session), stall, spec.site, metered=spec.case.is_metered
+        )
         if spec.case.is_metered:
             meter = metering.Meter(LibsumoSimulator(session), spec.meter_settings(), spec.site)
             while _running(session, spec.duration_s, end):
                 session.step()
                 meter.step()
-            return SimResult(time.perf_counter() - t0, session.time_s, meter=meter)
+                incident and incident.step()
+            return SimResult(
+                time.perf_counter() - t0, session.time_s, meter=meter, incident=incident
+            )
         if not spec.case.is_controlled:
-            # no Python in the loop: SUMO runs each stretch in one call
+            # no Python in the loop: SUMO runs each stretch in one call (up to the incident)
             while _running(session, spec.duration_s, end):
-                session.run_until(min(session.time_s + CHUNK_S, end))
-            return SimResult(time.perf_counter() - t0, session.time_s)
+                due = incident.due_s if incident else math.inf
+                if session.time_s >= due - 1e-9:
+                    session.step()
+                    incident.step()
+                else:
+                    session.run_until(min(session.time_s + CHUNK_S, end, due))
+            return SimResult(time.perf_counter() - t0, session.time_s, incident=incident)
         controller = CoMCController(
             LibsumoSimulator(session),
             comc_plan(spec.scenario),
@@ -156,9 +171,10 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
         )
         while _running(session, spec.duration_s, end):
             session.step()
+            incident and incident.step()
             controller.step()
         controller.close()
-        return SimResult(time.perf_counter() - t0, session.time_s, controller)
+        return SimResult(time.perf_counter() - t0, session.time_s, controller, incident=incident)
 
 
 def _running(session: SumoSession, demand_end_s: float, end_s: float) -> bool:
@@ -262,6 +278,7 @@ def measure_run(spec: RunSpec, folder: Path, arrivals: list[Arrival], result: Si
         **measure.read_statistics(folder / layout.STATISTICS_FILE),
         **_controller_outputs(result.controller, spec, folder, rows),
         **_meter_outputs(result.meter, folder, rows),
+        **(result.incident.record() if result.incident else {}),
         "wall_s": round(result.wall_s, 3),
         "sumo_version": identity["sumo_version"],
         "package_version": identity["package_version"],

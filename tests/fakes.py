@@ -21,6 +21,8 @@ class FakeSimulator:
         self.permissions: dict[tuple[str, int], tuple[str, ...]] = {}
         self.commands: list[tuple] = []
         self.teleporting: set[str] = set()  # in the simulation, with no state
+        self.mid_change: set[str] = set()  # vehicles in the middle of a lane change
+        self.lc_modes: dict[str, int] = {}  # lane-change modes set (SUMO's default otherwise)
 
     # -- set-up ----------------------------------------------------------------------------
     def put(self, veh: str, edge: str, lane: int, pos_m: float, speed_mps: float, vtype="cav"):
@@ -87,7 +89,7 @@ class FakeSimulator:
         return None
 
     def lane_change_mode(self, veh):
-        return 1621
+        return self.lc_modes.get(veh, 1621)
 
     def accel_mps2(self, veh):
         return 2.6
@@ -105,6 +107,12 @@ class FakeSimulator:
     def cancel_stop(self, veh):
         self._cmd("cancel_stop", veh)
 
+    def changing_lanes(self, veh):
+        return veh in self.mid_change
+
+    def stall(self, veh, edge, pos_m, lane, duration_s):
+        self._cmd("stall", veh, edge, pos_m, lane, duration_s)
+
     def command_speed(self, veh, speed_mps):
         self._cmd("speed", veh, speed_mps)
 
@@ -112,6 +120,7 @@ class FakeSimulator:
         self._cmd("speed", veh, -1)
 
     def set_lane_change_mode(self, veh, mode):
+        self.lc_modes[veh] = mode
         self._cmd("lc_mode", veh, mode)
 
     def set_accel(self, veh, accel_mps2):
