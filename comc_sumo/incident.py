@@ -10,10 +10,11 @@
 
 It is an event of the road, not of the controller's link: every case (base, alinea, comc)
 meets it on the same arrivals, and the controller learns of it only from what it observes.
-The vehicle that stalls is the nearest one behind ``x_m`` on that lane (for the acceleration
-lane: on it or still on the ramp) that is not changing lanes and can still stop there at
-``STALL_DECEL_MPS2``; until one can, the incident waits, step by step. It keeps its lane
-until it drives on.
+The vehicle that stalls is the nearest one up to ``STALL_LOOK_BACK_M`` behind ``x_m`` on that
+lane (for the acceleration lane: on it or still on the ramp), moving, not changing lanes, with
+no stop ahead, that can still stop there at ``STALL_DECEL_MPS2``; until one can, the incident
+waits, step by step. When it is chosen and when it stands depend on the traffic, so on the
+case: the summary says both (``stall_set_s``, ``stall_stood_s``), and where it stood.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from comc_sumo.params import is_number
 from comc_sumo.site import METER_EDGE, Section, Site
 
 LANES = ("acceleration", "outer")
-STALL_DECEL_MPS2 = 3.0  # a driver pulling up with a breakdown: inside every type's decel
+STALL_DECEL_MPS2 = 3.0  # a driver pulling up with a breakdown (or the type's decel, if lower)
 STALL_MARGIN_M = 1.0  # beyond that braking distance (SUMO refuses a stop within it)
 STALL_LOOK_BACK_M = 300.0  # the vehicle that stalls is looked for this far behind x_m
 LANE_END_CLEAR_M = 10.0  # a stall on the acceleration lane stands this far from either end
@@ -95,26 +96,27 @@ class Stall:
         return f"{self.lane} lane at x = {self.x_m:g} m {when}"
 
 
-def stalling_vehicle(
-    rows: list[tuple[str, float, float]], x_m: float, decel_mps2: float
-) -> str | None:
-    """Of (id, x, speed) rows on the lane, the nearest behind ``x_m`` that can stop there:
-    its braking distance v^2 / 2b plus ``STALL_MARGIN_M`` fits."""
+def stalling_vehicle(rows: list[tuple[str, float, float, float]], x_m: float) -> str | None:
+    """Of (id, x, speed, decel) rows on the lane, the nearest behind ``x_m`` that can stop
+    there: its braking distance v^2 / 2b at b = min(``STALL_DECEL_MPS2``, its own decel) plus
+    ``STALL_MARGIN_M`` fits."""
     can_stop = [
         (x, veh)
-        for veh, x, speed in rows
-        if x_m - x >= speed * speed / (2 * decel_mps2) + STALL_MARGIN_M
+        for veh, x, speed, decel in rows
+        if x_m - x >= speed * speed / (2 * min(STALL_DECEL_MPS2, decel)) + STALL_MARGIN_M
     ]
     return max(can_stop)[1] if can_stop else None
 
 
 class Incident:
     """Places the stall in a running simulation and follows it until the vehicle drives on;
-    call :meth:`step` once a step from ``due_s`` on (before it, SUMO may run in one call).
+    call :meth:`step` once a step from ``due_s`` on, after the controller's (before it, SUMO
+    may run in one call).
 
-    The stalled vehicle keeps its lane (lane-change mode 0) from the moment it is chosen
-    until it drives on: a breakdown does not change lanes, and without it SUMO may stop the
-    vehicle beside the lane it was given."""
+    The stalled vehicle keeps its lane from the moment it is chosen until it stands: a
+    breakdown does not change lanes, and SUMO might otherwise stop it beside the lane it was
+    given. Lane-change mode 0 goes out every step until then, after any controller's command
+    (the merge guard's "allow" included); when the vehicle drives on it gets its mode back."""
 
     def __init__(self, sim, stall: Stall, site: Site, metered: bool = False) -> None:
         self.sim, self.stall, self.site, self.metered = sim, stall, site, metered
@@ -131,8 +133,7 @@ class Incident:
         return self._due_s
 
     def step(self) -> None:
-        t = self.sim.time_s
-        if t < self._due_s - 1e-9:
+        if self.sim.time_s < self._due_s - 1e-9:
             return
         if self.vehicle is None:
             self._place()
@@ -143,17 +144,17 @@ class Incident:
         elif math.isnan(self.t_stood_s):
             x = self.site.mainline_x(st.edge, st.pos_m)
             at_stall = x is not None and abs(x - self.stall.x_m) <= STALL_AT_M
-            if st.speed_mps < STANDING_MPS and at_stall:  # not standing in a queue before it
+            if st.speed_mps < STANDING_MPS and at_stall:
                 self._stood(st)
+            else:
+                self.sim.set_lane_change_mode(self.vehicle, 0)  # still on its way: keep lane
         elif st.speed_mps >= STANDING_MPS:  # its stop is over: it drives on, lanes and all
             if self.sim.lane_change_mode(self.vehicle) == 0:  # unless the controller gave it back
                 self.sim.set_lane_change_mode(self.vehicle, self._lc_mode_before)
             self._due_s = math.inf
 
     def _place(self) -> None:
-        # one changing lanes now would end its change beside the lane it was to stop on
-        rows = [row for row in self._rows() if not self.sim.changing_lanes(row[0])]
-        veh = stalling_vehicle(rows, self.stall.x_m, STALL_DECEL_MPS2)
+        veh = stalling_vehicle(self._rows(), self.stall.x_m)
         if veh is None:
             return
         s = self._section
@@ -175,10 +176,12 @@ class Incident:
             self.lane_stood = "outer" if st.lane == section.outer_lane else f"lane {st.lane}"
         self._due_s = self.t_stood_s + self.stall.duration_s  # next: when it drives on
 
-    def _rows(self) -> list[tuple[str, float, float]]:
-        """(id, x, speed) of the vehicles behind x_m on the stall's lane; for the acceleration
-        lane, the ramp vehicles too (they come onto it), so that the stall does not depend on
-        whether they merge at MP or further on."""
+    def _rows(self) -> list[tuple[str, float, float, float]]:
+        """(id, x, speed, decel) of the vehicles up to ``STALL_LOOK_BACK_M`` behind x_m on
+        the stall's lane (for the acceleration lane: on it or still on the ramp, so that the
+        stall does not depend on whether they merge at MP or further on), moving, with no
+        stop ahead (a queued ramp vehicle) and not changing lanes (it would end its change
+        beside the lane it was to stop on)."""
         x = self.stall.x_m
         lanes = []
         for s in self.site.sections_overlapping(x - STALL_LOOK_BACK_M, x):
@@ -188,12 +191,19 @@ class Incident:
             lanes.append((self.site.ramp_edge, self.site.ramp_lane))
             if self.metered:
                 lanes.append((METER_EDGE, f"{METER_EDGE}_0"))
-        out = [
-            (veh, self.site.mainline_x(edge, st.pos_m), st.speed_mps)
+        near = [
+            (veh, x_v, st.speed_mps)
             for edge, lane in lanes
             for veh, st in self.sim.lane_states(lane)
+            if (x_v := self.site.mainline_x(edge, st.pos_m)) is not None
+            and x - STALL_LOOK_BACK_M <= x_v < x
+            and st.speed_mps >= STANDING_MPS
         ]
-        return [row for row in out if row[1] < x]
+        return [
+            (veh, x_v, speed, self.sim.decel_mps2(veh))
+            for veh, x_v, speed in near
+            if not self.sim.changing_lanes(veh) and not self.sim.has_stop(veh)
+        ]
 
     def record(self) -> dict:
         """What the summary keeps of the incident: where and when the vehicle stood."""

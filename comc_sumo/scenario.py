@@ -272,10 +272,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     lc = _lanechange_duration(data, where, fail)
     try:
         alinea = AlineaSettings.from_table(_table(data, "alinea", where), where)
-        fault_table = dict(_table(data, "faults", where))
-        stall = fault_table.pop("stall", None)
-        stall = None if stall is None else Stall.from_table(stall, where)
-        faults = FaultSettings.from_table(fault_table, where)
+        faults, stall = _faults(data, where)
     except ComcError as exc:
         raise ScenarioError(str(exc)) from None
 
@@ -302,6 +299,15 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     )
     _check_site_fits(scenario, data, where)
     return scenario
+
+
+def _faults(data: Mapping[str, Any], where: str) -> tuple[FaultSettings, Stall | None]:
+    """[faults]: the controller's link, and [faults.stall]: an incident on the road."""
+    table = dict(_table(data, "faults", where))
+    stall = table.pop("stall", None)
+    return FaultSettings.from_table(table, where), (
+        None if stall is None else Stall.from_table(stall, where)
+    )
 
 
 def _check_site_fits(scenario: Scenario, data: Mapping[str, Any], where: str) -> None:

@@ -158,6 +158,7 @@ def _option(name: str, value: object, base: Path) -> str:
 CONNECT_RETRIES = 30  # seconds for SUMO to open its port (sumo-gui under Xvfb takes a few)
 PROCESS_EXIT_S = 10.0  # how long a closed SUMO process may take to end before it is killed
 LATERAL_EPS_M = 0.01  # a vehicle this far off its lane's centre is changing lanes
+STOP_MATCH_M = 0.5  # a vehicle's next stop this close to the one stop_at set is that one
 
 
 def _last_line(path: Path) -> str:
@@ -364,6 +365,7 @@ class LibsumoSimulator:
         self._lib = lib
         self._visible = session.backend == "gui"  # roles are shown in sumo-gui only
         self._colours: dict[str, tuple] = {}
+        self._stops: dict[str, tuple[str, float]] = {}  # the stops stop_at set, by vehicle
         self._veh = lib.vehicle
         self._vars = (lib.VAR_ROAD_ID, lib.VAR_LANE_INDEX, lib.VAR_LANEPOSITION, lib.VAR_SPEED)
         self.step_length_s = lib.simulation.getDeltaT()
@@ -483,10 +485,18 @@ class LibsumoSimulator:
     def accel_mps2(self, veh: str) -> float:
         return self._veh.getAccel(veh)
 
+    def decel_mps2(self, veh: str) -> float:
+        return self._veh.getDecel(veh)
+
+    def has_stop(self, veh: str) -> bool:
+        """Whether the vehicle has a stop ahead (or stands at one)."""
+        return bool(self._veh.getStops(veh, 1))
+
     # -- steering ---------------------------------------------------------------------------
     def stop_at(self, veh: str, edge: str, pos_m: float) -> None:
         """Stop the vehicle at pos on edge until :meth:`cancel_stop` (duration: forever)."""
         self._veh.setStop(veh, edge, pos_m, 0, 1e9)
+        self._stops[veh] = (edge, pos_m)
 
     def changing_lanes(self, veh: str) -> bool:
         """Whether the vehicle is in the middle of a (continuous) lane change."""
@@ -497,10 +507,17 @@ class LibsumoSimulator:
         self._veh.setStop(veh, edge, pos_m, lane, duration_s)
 
     def cancel_stop(self, veh: str) -> None:
-        """Let a vehicle go: resume it if it stands at its stop, else drop the stop."""
+        """Let a vehicle go from the stop :meth:`stop_at` gave it: resume it if it stands
+        there, else drop the stop. A stop set otherwise (an incident's) stays."""
+        own = self._stops.pop(veh, None)
+        stops = self._veh.getStops(veh) if own is not None else ()
+        if not stops or stops[0].lane.rsplit("_", 1)[0] != own[0]:
+            return
+        if abs(stops[0].endPos - own[1]) > STOP_MATCH_M:
+            return
         if self._veh.isStopped(veh):
             self._veh.resume(veh)
-        elif self._veh.getStops(veh):
+        else:
             self._veh.replaceStop(veh, 0, "")
 
     def command_speed(self, veh: str, speed_mps: float) -> None:

@@ -147,12 +147,15 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
         if not spec.case.is_controlled:
             # no Python in the loop: SUMO runs each stretch in one call (up to the incident)
             while _running(session, spec.duration_s, end):
+                t = session.time_s
                 due = incident.due_s if incident else math.inf
-                if session.time_s >= due - 1e-9:
+                if t >= due - 1e-9:
+                    incident.step()  # at t, as the controller acts, for the coming step
                     session.step()
-                    incident.step()
-                else:
-                    session.run_until(min(session.time_s + CHUNK_S, end, due))
+                    continue
+                session.run_until(min(t + CHUNK_S, end, due))
+                if session.time_s <= t:  # a due time inside this step: SUMO did not move
+                    session.step()
             return SimResult(time.perf_counter() - t0, session.time_s, incident=incident)
         controller = CoMCController(
             LibsumoSimulator(session),
@@ -171,8 +174,8 @@ def simulate(spec: RunSpec, config_file: Path, backend: str = "libsumo") -> SimR
         )
         while _running(session, spec.duration_s, end):
             session.step()
-            incident and incident.step()
             controller.step()
+            incident and incident.step()  # after the controller: its lane hold goes last
         controller.close()
         return SimResult(time.perf_counter() - t0, session.time_s, controller, incident=incident)
 

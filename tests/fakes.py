@@ -22,6 +22,7 @@ class FakeSimulator:
         self.commands: list[tuple] = []
         self.teleporting: set[str] = set()  # in the simulation, with no state
         self.mid_change: set[str] = set()  # vehicles in the middle of a lane change
+        self.stops: set[str] = set()  # vehicles with a stop ahead
         self.lc_modes: dict[str, int] = {}  # lane-change modes set (SUMO's default otherwise)
 
     # -- set-up ----------------------------------------------------------------------------
@@ -109,6 +110,12 @@ class FakeSimulator:
 
     def changing_lanes(self, veh):
         return veh in self.mid_change
+
+    def has_stop(self, veh):
+        return veh in self.stops
+
+    def decel_mps2(self, veh):
+        return 4.5
 
     def stall(self, veh, edge, pos_m, lane, duration_s):
         self._cmd("stall", veh, edge, pos_m, lane, duration_s)

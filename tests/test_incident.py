@@ -25,10 +25,12 @@ ACCEL = Stall("acceleration", S.mp_x + 150.0, 600.0, 120.0)
 def test_the_nearest_vehicle_that_can_still_stop_there_stalls():
     x = 1000.0
     need = 20.0**2 / (2 * STALL_DECEL_MPS2) + STALL_MARGIN_M  # 67.7 m at 20 m/s
-    rows = [("far", x - 200.0, 20.0), ("near", x - need + 0.1, 20.0), ("ok", x - need - 0.01, 20.0)]
-    assert stalling_vehicle(rows, x, STALL_DECEL_MPS2) == "ok"
-    assert stalling_vehicle([("slow", x - 2.0, 0.0)], x, STALL_DECEL_MPS2) == "slow"
-    assert stalling_vehicle([("near", x - 10.0, 20.0)], x, STALL_DECEL_MPS2) is None
+    rows = [("far", x - 200.0, 20.0, 4.5), ("near", x - need + 0.1, 20.0, 4.5)]
+    assert stalling_vehicle([*rows, ("ok", x - need - 0.01, 20.0, 4.5)], x) == "ok"
+    assert stalling_vehicle([("slow", x - 2.0, 0.5, 4.5)], x) == "slow"
+    assert stalling_vehicle([("near", x - 10.0, 20.0, 4.5)], x) is None
+    # a type that brakes softer than the incident's rate needs its own, longer distance
+    assert stalling_vehicle([("soft", x - need - 0.01, 20.0, 2.0)], x) is None
 
 
 def test_the_incident_waits_for_its_time_and_a_vehicle_then_keeps_it_in_its_lane():
@@ -54,9 +56,9 @@ def test_the_incident_records_where_the_vehicle_stood_and_gives_its_lanes_back()
     inc = Incident(sim, ACCEL, S)
     sim.put_ramp("r1", S.ramp_m - 50.0, 15.0)
     inc.step()
-    sim.put_ramp("r1", S.wp_pos_m, 0.0)  # queued at the WP first: not the stall yet
+    sim.put_ramp("r1", S.ramp_m - 20.0, 0.0)  # held up before it: not the stall yet
     inc.step()
-    assert math.isnan(inc.t_stood_s)
+    assert math.isnan(inc.t_stood_s) and sim.commands[-1] == ("lc_mode", "r1", 0)
     sec = S.section_at(ACCEL.x_m)
     sim.time_s = 640.0
     sim.put("r1", sec.edge_id, 0, ACCEL.x_m - sec.x0, 0.0)
@@ -67,6 +69,17 @@ def test_the_incident_records_where_the_vehicle_stood_and_gives_its_lanes_back()
     inc.step()
     assert ("lc_mode", "r1", 1621) in sim.commands and inc.due_s == math.inf
     assert inc.record()["stall_stood_s"] == 640.0
+
+
+def test_queued_standing_or_far_vehicles_do_not_stall():
+    sim = FakeSimulator(600.0)
+    sim.put_ramp("queued", S.ramp_m - 100.0, 10.0)
+    sim.stops.add("queued")  # on its way to the WP
+    sim.put_ramp("standing", S.ramp_m - 60.0, 0.0)
+    sim.put_ramp("far", S.ramp_m - 400.0, 15.0)  # more than STALL_LOOK_BACK_M behind
+    inc = Incident(sim, ACCEL, S)
+    inc.step()
+    assert inc.vehicle is None
 
 
 def test_an_outer_lane_stall_picks_a_mainline_vehicle_on_the_outer_lane():
@@ -117,6 +130,7 @@ def test_a_stall_missing_a_key_or_after_the_demand_is_refused(tmp_path):
 def test_a_stall_changes_the_digest_and_no_stall_keeps_the_study_s():
     s = load_scenario("2C")
     assert s.stall is None
+    assert scenario_digest(s) == "36d39f76553cded3"  # the study's runs were made with it
     assert scenario_digest(dataclasses.replace(s, stall=ACCEL)) != scenario_digest(s)
 
 

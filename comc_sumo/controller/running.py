@@ -224,6 +224,7 @@ class CycleRunner:
         m = Member(
             veh=veh, k=k, x_start=x0, ref=ref, t_due_mp=due, t_registered=t_reg, t_launched=t
         )
+        m.lc_mode_at_launch = self.sim.lane_change_mode(veh)
         m.accel_before = self.commands.launch(veh)
         c.members.append(m)
 

@@ -121,7 +121,8 @@ class Member:
     gap_follower_s: float = math.nan
     in_gap: bool = False
     accel_before: float = math.nan
-    # the merge guard: its own lane-change mode, kept from the first hold (None: never held)
+    lc_mode_at_launch: int | None = None  # its own lane-change mode, read when launched
+    # the merge guard: that mode, to give back, from the first hold on (None: never held)
     lc_mode_own: int | None = None
     held: bool = False  # held on the acceleration lane now
     merge_holds: int = 0  # how often the guard held it
