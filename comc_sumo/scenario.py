@@ -246,12 +246,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         return ScenarioError(f"{where}: {key} = {value!r} {rule}")
 
     _no_unknown(data, _TOP_KEYS, "", where)
-    name = data.get("name", source.stem if source is not None else None)
-    if not isinstance(name, str) or not valid_name(name.strip()):
-        raise fail(
-            "name", name, "must be letters, digits, '.', '_' or '-', no '..' and no file suffix"
-        )
-
+    name = _name(data, source, fail)
     duration = data.get("duration_s", 7200)
     if not _positive(duration):
         raise fail("duration_s", duration, "must be a number of seconds > 0")
@@ -277,7 +272,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
         raise ScenarioError(str(exc)) from None
 
     scenario = Scenario(
-        name=name.strip(),
+        name=name,
         q_m_vph_per_lane=flows["q_m_vph_per_lane"],
         q_r_vph=flows["q_r_vph"],
         demand_profile=profile,
@@ -299,6 +294,16 @@ def parse_scenario(data: Mapping[str, Any], source: Path | None = None) -> Scena
     )
     _check_site_fits(scenario, data, where)
     return scenario
+
+
+def _name(data: Mapping[str, Any], source: Path | None, fail) -> str:
+    """The scenario's name: given, or the file's stem; it names a results folder."""
+    name = data.get("name", source.stem if source is not None else None)
+    if not isinstance(name, str) or not valid_name(name.strip()):
+        raise fail(
+            "name", name, "must be letters, digits, '.', '_' or '-', no '..' and no file suffix"
+        )
+    return name.strip()
 
 
 def _faults(data: Mapping[str, Any], where: str) -> tuple[FaultSettings, Stall | None]:
