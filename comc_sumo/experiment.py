@@ -94,9 +94,10 @@ class RunSpec:
             self._check_meter_fits()
         stall = self.scenario.stall
         if stall is not None and stall.t_s >= self.duration_s:
+            where = self.scenario.source or self.scenario.name
             raise ParameterError(
-                f"{self.scenario.name}: the stall at t = {stall.t_s:g} s comes after the "
-                f"demand ends ({self.duration_s:g} s); give faults.stall.t_s within it"
+                f"{where}: the stall at t = {stall.t_s:g} s comes after the demand ends "
+                f"({self.duration_s:g} s); give faults.stall.t_s within it"
             )
 
     def _check_meter_fits(self) -> None:

@@ -251,6 +251,8 @@ def invalid_reasons(summary: dict) -> list[str]:
         for p in (MAINLINE, RAMP)
         if f"n_{p}" in summary and not summary[f"n_{p}"]
     ]
+    if summary.get("stall") and summary.get("stall_stood_s") is None:
+        reasons.append("the stall never stood")  # the run did not meet the incident it asked for
     return reasons
 
 

@@ -127,6 +127,15 @@ def test_a_stall_missing_a_key_or_after_the_demand_is_refused(tmp_path):
         RunSpec(stalled, BASE, 1, 300.0)
 
 
+def test_a_run_whose_stall_never_stood_is_invalid():
+    from comc_sumo.measure import invalid_reasons
+
+    never = {"stall": ACCEL.describe(), "stall_stood_s": None}
+    assert invalid_reasons(never) == ["the stall never stood"]
+    assert invalid_reasons({**never, "stall_stood_s": 640.0}) == []
+    assert invalid_reasons({}) == []
+
+
 def test_a_stall_changes_the_digest_and_no_stall_keeps_the_study_s():
     s = load_scenario("2C")
     assert s.stall is None
