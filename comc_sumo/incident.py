@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from comc_sumo.controller.commands import NO_LANE_CHANGES
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import is_number
 from comc_sumo.site import METER_EDGE, Section, Site
@@ -147,9 +148,11 @@ class Incident:
             if st.speed_mps < STANDING_MPS and at_stall:
                 self._stood(st)
             else:
-                self.sim.set_lane_change_mode(self.vehicle, 0)  # still on its way: keep lane
+                self.sim.set_lane_change_mode(
+                    self.vehicle, NO_LANE_CHANGES
+                )  # on its way: keep lane
         elif st.speed_mps >= STANDING_MPS:  # its stop is over: it drives on, lanes and all
-            if self.sim.lane_change_mode(self.vehicle) == 0:  # unless the controller gave it back
+            if self.sim.lane_change_mode(self.vehicle) == NO_LANE_CHANGES:  # unless given back
                 self.sim.set_lane_change_mode(self.vehicle, self._lc_mode_before)
             self._due_s = math.inf
 
@@ -160,7 +163,7 @@ class Incident:
         s = self._section
         pos_m = self.stall.x_m - s.x0
         self._lc_mode_before = self.sim.lane_change_mode(veh)
-        self.sim.set_lane_change_mode(veh, 0)
+        self.sim.set_lane_change_mode(veh, NO_LANE_CHANGES)
         self.sim.stall(veh, s.edge_id, pos_m, self.stall.lane_index(s), self.stall.duration_s)
         self.vehicle, self.t_set_s = veh, self.sim.time_s
 

@@ -42,8 +42,6 @@ class MergeGuard:
         )
         # hold and allow go out every step: a lost one must not let it cut in, or keep it
         if not (ok_leader and ok_follower):
-            if m.lc_mode_own is None:  # its mode at launch, not whatever holds it now
-                m.lc_mode_own = m.lc_mode_at_launch
             self.commands.hold_merge(m.veh)
             m.merge_holds += not m.held
             m.held = True

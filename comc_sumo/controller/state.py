@@ -122,10 +122,13 @@ class Member:
     in_gap: bool = False
     accel_before: float = math.nan
     lc_mode_at_launch: int | None = None  # its own lane-change mode, read when launched
-    # the merge guard: that mode, to give back, from the first hold on (None: never held)
-    lc_mode_own: int | None = None
     held: bool = False  # held on the acceleration lane now
     merge_holds: int = 0  # how often the guard held it
+
+    @property
+    def lc_mode_own(self) -> int | None:
+        """The lane-change mode to give back once the guard has held it (None: never held)."""
+        return self.lc_mode_at_launch if self.merge_holds else None
 
     @property
     def settled(self) -> bool:
