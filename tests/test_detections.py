@@ -1,8 +1,9 @@
 """What the controller sees going wrong, and what it does: on hand-made states and a fake
 simulator, no SUMO (issue 16, item 2)."""
 
+import pytest
 from fakes import FakeSimulator
-from test_decisions import PARAMS, WP, P, _release_time, queued_controller
+from test_decisions import PARAMS, SLOT_M, WP, P, _release_time, queued_controller
 
 from comc_sumo import site
 from comc_sumo.controller import detections as det
@@ -191,3 +192,77 @@ def test_compliance_is_drawn_once_per_vehicle():
     after_one = link._compliance_rng.bit_generator.state
     link.launch("r")
     assert link._compliance_rng.bit_generator.state == after_one
+
+
+def lane_rows(*rows):
+    return [(veh, x, v) for veh, x, v in rows]
+
+
+def test_a_vehicle_standing_with_the_road_clear_ahead_is_an_obstacle_and_a_queue_is_not():
+    rows = lane_rows(("s", 2150.0, 0.0), ("q", 2140.0, 0.0), ("m", 2100.0, 20.0))
+    since = det.standing_since(rows, {}, t=10.0)
+    assert since == {"s": 10.0, "q": 10.0}  # the moving one is not standing
+    assert det.standing_since(rows, since, t=11.0) == since  # since when, not since last look
+    t_alarm = 10.0 + det.OBSTACLE_STANDING_S
+    assert det.obstacle(rows, since, t_alarm - 0.1) is None  # not long enough yet
+    assert det.obstacle(rows, since, t_alarm) == ("s", 2150.0)  # q stands behind s
+    assert det.obstacle(rows, since, t_alarm, exclude={"s"}) is None  # steered; q is queued
+    jam = lane_rows(("a", 2150.0 + det.OBSTACLE_CLEAR_M - 1.0, 3.0), ("b", 2150.0, 0.0))
+    assert det.obstacle(jam, {"b": 0.0}, t=60.0) is None  # the one ahead is close: a queue
+    gone = lane_rows(("a", 2150.0 + det.OBSTACLE_CLEAR_M + 1.0, 3.0), ("b", 2150.0, 0.0))
+    assert det.obstacle(gone, {"b": 0.0}, t=60.0) == ("b", 2150.0)
+
+
+def _stall(sim, lane, x=2150.0):
+    s = site.STUDY.section_at(x)
+    sim.put("S", s.edge_id, 0 if lane == "acceleration" else s.outer_lane, x - s.x0, 0.0)
+
+
+def _run(ctl, sim, seconds):
+    for _ in range(round(seconds / 0.1)):
+        sim.time_s += 0.1
+        ctl.step()
+
+
+@pytest.mark.parametrize("lane", ["acceleration", "outer"])
+def test_no_platoon_is_requested_towards_a_vehicle_standing_on_the_merge(lane):
+    ctl, sim = queued_controller(3)  # too few for a cycle
+    _stall(sim, lane)
+    _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
+    for k in range(3, 14):  # the queue fills up: a cycle would be due now
+        sim.put_ramp(f"r{k}", WP - k * SLOT_M, vtype="cav_queue")
+    _run(ctl, sim, 2.0)
+    assert ctl.cycle is None and not ctl.cycles
+    summary = ctl.summary()
+    assert summary["obstacles_seen"] == 1 and summary["paused_for_obstacle_s"] >= 1.5
+    del sim.vehicles["S"]  # it drove on
+    _run(ctl, sim, 0.5)
+    assert ctl.cycle is not None and ctl.cycle.n_planned == 14
+
+
+@pytest.mark.parametrize("lane", ["acceleration", "outer"])
+def test_a_cycle_whose_platoon_has_not_launched_ends_for_a_stall_ahead(lane):
+    ctl, sim = queued_controller()
+    c = ctl.cycle
+    assert c.phase is Phase.FACILITATING
+    _stall(sim, lane)
+    _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
+    assert ctl.cycle is None and c.outcome is Outcome.ABORTED
+    assert c.reason == f"{lane} lane blocked (S standing at x = 2150 m)"
+    assert not c.members and ("lc_mode", "F", 1621) in sim.commands  # queue kept, F back
+
+
+def test_a_cycle_ends_when_f_passes_the_acceleration_lane_end():
+    ctl, sim = queued_controller()
+    sim.time_s = _release_time(ctl) + 0.05
+    ctl.step()
+    c = ctl.cycle
+    assert c.phase is Phase.RELEASED and c.members
+    sim.put_mainline("F", site.STUDY.merge_end_x + 1.0, P.v_c_mps)  # members' "go" lost
+    ctl.step()
+    assert ctl.cycle is None and c.outcome is Outcome.ABORTED
+    assert c.reason == Abort.F_PASSED_END.value
+    assert all(m.failed for m in c.members) and ("lc_mode", "F", 1621) in sim.commands
+    assert {row[1] for row in sim.commands if row[0] == "speed_factor"} >= {
+        m.veh for m in c.members
+    }

@@ -11,6 +11,7 @@ functions and the strategy's policies what to do, and applies their answers thro
 from __future__ import annotations
 
 import math
+from collections.abc import Container
 from dataclasses import dataclass
 
 import pandas as pd
@@ -18,6 +19,7 @@ import pandas as pd
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import make_activation
 from comc_sumo.controller.commands import Commands, RepeatedReleases, ban_lanes
+from comc_sumo.controller.obstacles import Obstacle, ObstacleWatch
 from comc_sumo.controller.planner import make_planner
 from comc_sumo.controller.recorder import (
     Counters,
@@ -35,6 +37,7 @@ from comc_sumo.controller.state import (
     Cycle,
     Ending,
     Outcome,
+    Phase,
     PlanInUse,
     RampBook,
 )
@@ -51,8 +54,9 @@ Queue = list[tuple[str, VehicleState]]
 # A controlled run's identity carries this: it moves whenever the controller's behaviour does
 # within one package version, so older CoMC runs are simulated again (2: the merge guard; 3: the
 # guard from the step before the acceleration lane, fault detections, repeated releases; 4: a
-# held member keeps a speed it can stop from before the lane's end).
-CONTROLLER_REVISION = 4
+# held member keeps a speed it can stop from before the lane's end; 5: no platoon towards a
+# vehicle standing on the merge, F released once it passes the acceleration lane's end).
+CONTROLLER_REVISION = 5
 
 
 @dataclass(frozen=True)
@@ -162,6 +166,7 @@ class CoMCController:
         self.recovery = Recovery(
             self.commands, sim, self.site, cfg.wp_pos_m, cfg.vehicle, self.ramp
         )
+        self.obstacles = ObstacleWatch(sim, self.site)
         self.runner = CycleRunner(
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )
@@ -191,10 +196,11 @@ class CoMCController:
             ramp = self.sim.lane_states(self.site.ramp_lane)
             self.recovery.check_ramp(t, ramp, self._launch_due())
             queue, blocked = self._queue(ramp)
+            obstacle = self._watch_obstacles(t)
             if self.cycle is None:
                 if self.activation.update(t, self.sim):
                     if self.activation.ready(t, self.sim, self.active.v_c_mps):
-                        self._maybe_request(t, queue, blocked)
+                        self._maybe_request(t, queue, blocked, obstacle)
                 else:
                     self._stand_down()
             else:
@@ -257,9 +263,25 @@ class CoMCController:
         self._approaching = list(scan.approaching_states)
         return list(scan.queue), scan.blocked and not scan.approaching
 
-    def _maybe_request(self, t: float, queue: Queue, blocked: bool) -> None:
+    def _watch_obstacles(self, t: float) -> Obstacle | None:
+        """The obstacle on the merge now; a cycle whose platoon has not launched ends for it."""
+        c = self.cycle
+        steered = {m.veh for m in c.members if not m.settled} if c is not None else ()
+        obstacle = self.obstacles.update(t, steered)
+        if obstacle is not None and c is not None and c.phase is Phase.FACILITATING:
+            self.runner.end(c, Ending(Outcome.ABORTED, obstacle.reason), t)
+            self.cycle = None
+        return obstacle
+
+    def _maybe_request(
+        self, t: float, queue: Queue, blocked: bool, obstacle: Obstacle | None
+    ) -> None:
         if not queue:
             self._head_since = None
+            return
+        if obstacle is not None:  # no platoon towards it: the queue waits, F is looked for anew
+            self._ready_since = None
+            self.obstacles.paused_s += self.cfg.queue_check_every_s
             return
         self.active = self.planner.next_plan(t, self.active, self.cycles)
         head = queue[0][0]
@@ -284,7 +306,7 @@ class CoMCController:
                 self._let_go(veh)
             self.counters.given_up += len(queue)
             self._head_since = self._ready_since = None
-        elif demand_over and not self._candidates():
+        elif demand_over and not candidates(self.sim, self.site, self.active.sc_x, self.ramp.human):
             self._flush(queue)
 
     def _joining(self, t: float, queue: Queue) -> Queue:
@@ -309,27 +331,14 @@ class CoMCController:
             if veh not in self.ramp.human and veh not in self.ramp.released:
                 self._let_go(veh)
 
-    def _candidates(self) -> list[tuple[str, float]]:
-        """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
-        sc_x, out = self.active.sc_x, []
-        for s in self.site.sections_overlapping(
-            sc_x - dec.CANDIDATE_WINDOW_M, sc_x + dec.CANDIDATE_WINDOW_M
-        ):
-            if s.x1 > self.site.mp_x:
-                continue
-            out += [
-                (veh, s.x0 + st.pos_m)
-                for veh, st in self.sim.lane_states(s.lane_id(s.outer_lane))
-                if veh not in self.ramp.human
-            ]
-        out.sort(key=lambda vx: -vx[1])
-        return out
-
     def _appoint(self, t: float, queue: Queue, t_due: float) -> bool:
         """Start a cycle if a fitting facilitating vehicle is there now; False if not."""
         rule = self.strategy.appointment
         for f, x_f in rule.candidates(
-            self._candidates(), self.active, self.params.v_o_mps, self.cfg
+            candidates(self.sim, self.site, self.active.sc_x, self.ramp.human),
+            self.active,
+            self.params.v_o_mps,
+            self.cfg,
         ):
             a = self._try_facilitating(t, len(queue), f, x_f)
             if a is not None:
@@ -370,20 +379,10 @@ class CoMCController:
         )
         self.commands.watch([a.facilitating] + ([a.leader] if a.leader else []))
         if c.cycle_id <= self.cfg.trace_cycles:
-            c.followers = self._followers(a.facilitating)
+            c.followers = followers(self.sim, a.facilitating, self.cfg.trace_followers)
             self.commands.watch(c.followers)
         self.cycle = c
         self.cycles.append(c)
-
-    def _followers(self, veh: str) -> tuple[str, ...]:
-        out = []
-        for _ in range(self.cfg.trace_followers):
-            nxt = self.sim.follower(veh, dec.NEIGHBOUR_REACH_M)
-            if nxt is None:
-                break
-            veh = nxt[0]
-            out.append(veh)
-        return tuple(out)
 
     # -- results ----------------------------------------------------------------------------
     def cycle_table(self) -> pd.DataFrame:
@@ -414,6 +413,7 @@ class CoMCController:
             "plan_fallbacks": sum(r["action"] == "fallback" for r in log),
             **self.activation.summary(self._t_end),
             **self.recovery.summary(),
+            **self.obstacles.summary(),
             **(self.link.summary() if self.link is not None else {}),
         }
 
@@ -449,3 +449,34 @@ def joining_vehicles(
         where.mp_x,
     )
     return near[:k]
+
+
+def candidates(
+    sim: Simulator, site: Site, sc_x: float, human: Container[str]
+) -> list[tuple[str, float]]:
+    """Outer-lane CAVs near SC as (id, x), downstream first: the possible F."""
+    out = []
+    for s in site.sections_overlapping(
+        sc_x - dec.CANDIDATE_WINDOW_M, sc_x + dec.CANDIDATE_WINDOW_M
+    ):
+        if s.x1 > site.mp_x:
+            continue
+        out += [
+            (veh, s.x0 + st.pos_m)
+            for veh, st in sim.lane_states(s.lane_id(s.outer_lane))
+            if veh not in human
+        ]
+    out.sort(key=lambda vx: -vx[1])
+    return out
+
+
+def followers(sim: Simulator, veh: str, k: int) -> tuple[str, ...]:
+    """Up to k vehicles behind veh on its lane, nearest first (a cycle's traced followers)."""
+    out = []
+    for _ in range(k):
+        nxt = sim.follower(veh, dec.NEIGHBOUR_REACH_M)
+        if nxt is None:
+            break
+        veh = nxt[0]
+        out.append(veh)
+    return tuple(out)

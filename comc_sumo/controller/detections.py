@@ -3,17 +3,19 @@
 A command can be lost, late or ignored (``comc_sumo.faults``); the controller never hears so.
 It learns it from what the vehicles report and do: a ramp CAV that does not report the queue
 mode has not received its queue command, a member standing at the WP after its "go" has not
-received it, a facilitating vehicle running ahead of its braking reference is not slowing.
+received it, a facilitating vehicle running ahead of its braking reference is not slowing, a
+vehicle standing on the acceleration lane or the outer lane with the road clear ahead of it
+blocks the merge (a stalled vehicle, not the tail of a queue).
 The core and the cycle runner act on these (send again, abort the cycle cleanly);
 ``docs/faults.md`` says why each threshold sits where it does.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Container, Iterable, Mapping
 
 from comc_sumo.controller.commands import RESEND_AFTER_S
-from comc_sumo.controller.decisions import QUEUE_SPEED_MPS, WP_SLACK_M
+from comc_sumo.controller.decisions import QUEUE_SPEED_MPS, TIME_EPS_S, WP_SLACK_M
 from comc_sumo.controller.simulator import VehicleState
 
 # a vehicle switched to the queue type (Krauss: in collision under minGap) needs minGap and
@@ -25,6 +27,10 @@ STOP_MARGIN_M = 5.0
 LATE_COMMAND_S = 2.0
 F_CHECK_S = 3.0  # F is judged against its braking reference from this long after braking began
 F_AHEAD_ALARM_M = 10.0  # F this far ahead of its reference is not slowing: the gap won't open
+# a vehicle standing this long with no vehicle this far ahead on its lane is an obstacle: a
+# queue's vehicles stand behind others, a stopped queue's head moves off within a second or two
+OBSTACLE_STANDING_S = 3.0
+OBSTACLE_CLEAR_M = 30.0
 
 
 def queue_command_missing(
@@ -73,3 +79,31 @@ def f_not_slowing(t: float, t_brake: float, x_f: float, x_ref: float) -> bool:
     """F, braking since ``t_brake`` towards v_C, runs ``F_AHEAD_ALARM_M`` ahead of its
     reference: it does not follow its speed commands (lost, or ignored)."""
     return t - t_brake >= F_CHECK_S and x_f - x_ref > F_AHEAD_ALARM_M
+
+
+def standing_since(
+    rows: Iterable[tuple[str, float, float]], since: Mapping[str, float], t: float
+) -> dict[str, float]:
+    """Of the vehicles on a lane now (id, x, speed), those standing and since when (``since``:
+    the last reading's answer)."""
+    return {veh: since.get(veh, t) for veh, _, speed in rows if speed < QUEUE_SPEED_MPS}
+
+
+def obstacle(
+    rows: Iterable[tuple[str, float, float]],
+    since: Mapping[str, float],
+    t: float,
+    exclude: Container[str] = (),
+) -> tuple[str, float] | None:
+    """The most downstream vehicle of one lane (id, x, speed) that has stood
+    ``OBSTACLE_STANDING_S`` or longer with no vehicle within ``OBSTACLE_CLEAR_M`` ahead of it:
+    (id, x), or None. ``exclude``: vehicles the controller steers itself."""
+    xs = sorted((x for _, x, _ in rows), reverse=True)
+    for veh, x, _ in sorted(rows, key=lambda r: -r[1]):
+        t0 = since.get(veh)
+        if t0 is None or veh in exclude or t - t0 < OBSTACLE_STANDING_S - TIME_EPS_S:
+            continue
+        ahead = [other for other in xs if other > x]
+        if not ahead or ahead[-1] - x > OBSTACLE_CLEAR_M:
+            return veh, x
+    return None

@@ -69,6 +69,8 @@ class CycleRunner:
         if isinstance(nxt, Ending):
             return self.end(c, nxt, t)
         c.phase = nxt
+        if x_f is not None and x_f >= self.site.merge_end_x:  # members left: they fail
+            return self.end(c, Ending(Outcome.ABORTED, Abort.F_PASSED_END.value), t)
         if dec.timed_out(t, c.t_request, c.plan, self.cfg.cycle_timeout_s):
             return self.end(c, Ending(Outcome.ABORTED, Abort.TIMEOUT.value), t)
         if c.cycle_id <= self.cfg.trace_cycles and t + dec.TIME_EPS_S >= self._next_trace:

@@ -47,6 +47,10 @@ class Abort(Enum):
 
     F_LOST = "facilitating vehicle lost"
     F_NOT_SLOWING = "facilitating vehicle not slowing"
+    # beyond the acceleration lane's end no member can use F's gap any more
+    F_PASSED_END = "facilitating vehicle passed the acceleration lane's end"
+    ACCELERATION_LANE_BLOCKED = "acceleration lane blocked"
+    OUTER_LANE_BLOCKED = "outer lane blocked"
     HEAD_LEFT = "platoon head left the ramp"
     GAP_NOT_FORMED = "gap not formed"
     PLATOON_LEFT = "platoon left the WP"
