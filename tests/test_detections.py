@@ -6,6 +6,7 @@ from fakes import FakeSimulator
 from test_decisions import PARAMS, SLOT_M, WP, P, _release_time, queued_controller
 
 from comc_sumo import site
+from comc_sumo.controller import ControllerConfig
 from comc_sumo.controller import detections as det
 from comc_sumo.controller.commands import RELEASE_SENDS, RESEND_AFTER_S, Commands, RepeatedReleases
 from comc_sumo.controller.simulator import VehicleState
@@ -194,28 +195,32 @@ def test_compliance_is_drawn_once_per_vehicle():
     assert link._compliance_rng.bit_generator.state == after_one
 
 
-def lane_rows(*rows):
-    return [(veh, x, v) for veh, x, v in rows]
-
-
 def test_a_vehicle_standing_with_the_road_clear_ahead_is_an_obstacle_and_a_queue_is_not():
-    rows = lane_rows(("s", 2150.0, 0.0), ("q", 2140.0, 0.0), ("m", 2100.0, 20.0))
+    rows = [("s", 2150.0, 0.0), ("q", 2140.0, 0.0), ("m", 2100.0, 20.0)]
     since = det.standing_since(rows, {}, t=10.0)
     assert since == {"s": 10.0, "q": 10.0}  # the moving one is not standing
     assert det.standing_since(rows, since, t=11.0) == since  # since when, not since last look
     t_alarm = 10.0 + det.OBSTACLE_STANDING_S
-    assert det.obstacle(rows, since, t_alarm - 0.1) is None  # not long enough yet
-    assert det.obstacle(rows, since, t_alarm) == ("s", 2150.0)  # q stands behind s
-    assert det.obstacle(rows, since, t_alarm, exclude={"s"}) is None  # steered; q is queued
-    jam = lane_rows(("a", 2150.0 + det.OBSTACLE_CLEAR_M - 1.0, 3.0), ("b", 2150.0, 0.0))
-    assert det.obstacle(jam, {"b": 0.0}, t=60.0) is None  # the one ahead is close: a queue
-    gone = lane_rows(("a", 2150.0 + det.OBSTACLE_CLEAR_M + 1.0, 3.0), ("b", 2150.0, 0.0))
-    assert det.obstacle(gone, {"b": 0.0}, t=60.0) == ("b", 2150.0)
+    assert det.obstacles(rows, since, t_alarm - 0.1) == []  # not long enough yet
+    assert det.obstacles(rows, since, t_alarm) == [("s", 2150.0)]  # q stands behind s
+    assert det.obstacles(rows, since, t_alarm, exclude={"s"}) == []  # steered; q is queued
+    jam = [("a", 2150.0 + det.OBSTACLE_CLEAR_M - 1.0, 3.0), ("b", 2150.0, 0.0)]
+    assert det.obstacles(jam, {"b": 0.0}, t=60.0) == []  # the one ahead is close: a queue
+    gone = [("a", 2150.0 + det.OBSTACLE_CLEAR_M + 1.0, 3.0), ("b", 2150.0, 0.0)]
+    assert det.obstacles(gone, {"b": 0.0}, t=60.0) == [("b", 2150.0)]
 
 
-def _stall(sim, lane, x=2150.0):
+def test_a_vehicle_waiting_at_the_acceleration_lane_end_is_not_an_obstacle():
+    end = site.STUDY.merge_end_x
+    rows = [("w", end - det.OBSTACLE_LANE_END_M + 0.5, 0.0), ("s", 2150.0, 0.0)]
+    since = {"w": 0.0, "s": 0.0}
+    assert det.obstacles(rows, since, 60.0, lane_end_x=end) == [("s", 2150.0)]
+    assert det.obstacles(rows[:1], since, 60.0, lane_end_x=end) == []
+
+
+def _stall(sim, lane, x=2150.0, veh="S"):
     s = site.STUDY.section_at(x)
-    sim.put("S", s.edge_id, 0 if lane == "acceleration" else s.outer_lane, x - s.x0, 0.0)
+    sim.put(veh, s.edge_id, 0 if lane == "acceleration" else s.outer_lane, x - s.x0, 0.0)
 
 
 def _run(ctl, sim, seconds):
@@ -224,13 +229,17 @@ def _run(ctl, sim, seconds):
         ctl.step()
 
 
+def _fill_queue(sim, start=3, n=14):
+    for k in range(start, n):
+        sim.put_ramp(f"r{k}", WP - k * SLOT_M, vtype="cav_queue")
+
+
 @pytest.mark.parametrize("lane", ["acceleration", "outer"])
-def test_no_platoon_is_requested_towards_a_vehicle_standing_on_the_merge(lane):
+def test_no_f_is_looked_for_while_a_vehicle_stands_on_the_merge(lane):
     ctl, sim = queued_controller(3)  # too few for a cycle
     _stall(sim, lane)
     _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
-    for k in range(3, 14):  # the queue fills up: a cycle would be due now
-        sim.put_ramp(f"r{k}", WP - k * SLOT_M, vtype="cav_queue")
+    _fill_queue(sim)  # a cycle would be due now
     _run(ctl, sim, 2.0)
     assert ctl.cycle is None and not ctl.cycles
     summary = ctl.summary()
@@ -240,8 +249,28 @@ def test_no_platoon_is_requested_towards_a_vehicle_standing_on_the_merge(lane):
     assert ctl.cycle is not None and ctl.cycle.n_planned == 14
 
 
+def test_a_queue_waiting_for_an_obstacle_still_drives_on_after_the_longest_hold():
+    ctl, sim = queued_controller(3)
+    _stall(sim, "outer")
+    _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
+    _fill_queue(sim)
+    _run(ctl, sim, ControllerConfig().max_hold_s + 1.0)
+    assert not ctl.cycles and ctl.summary()["given_up_after_max_hold"] == 14
+
+
+def test_neither_a_vehicle_at_the_lane_end_nor_a_queue_beyond_the_stretch_stops_a_cycle():
+    ctl, sim = queued_controller(3)
+    _stall(sim, "acceleration", site.STUDY.merge_end_x - 3.0, veh="W")  # waits to merge
+    _stall(sim, "outer", 2394.0, veh="J")  # the head of the rows, in a jam beyond them
+    sim.leaders["J"] = ("K", 7.0)
+    _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
+    _fill_queue(sim)
+    _run(ctl, sim, 0.5)
+    assert ctl.cycle is not None and ctl.summary()["obstacles_seen"] == 0
+
+
 @pytest.mark.parametrize("lane", ["acceleration", "outer"])
-def test_a_cycle_whose_platoon_has_not_launched_ends_for_a_stall_ahead(lane):
+def test_a_cycle_that_has_launched_no_member_ends_for_a_stall_ahead(lane):
     ctl, sim = queued_controller()
     c = ctl.cycle
     assert c.phase is Phase.FACILITATING
@@ -249,20 +278,42 @@ def test_a_cycle_whose_platoon_has_not_launched_ends_for_a_stall_ahead(lane):
     _run(ctl, sim, det.OBSTACLE_STANDING_S + 0.5)
     assert ctl.cycle is None and c.outcome is Outcome.ABORTED
     assert c.reason == f"{lane} lane blocked (S standing at x = 2150 m)"
-    assert not c.members and ("lc_mode", "F", 1621) in sim.commands  # queue kept, F back
+    assert ("lc_mode", "F", 1621) in sim.commands  # F handed back
+    assert all(f"r{k}" in ctl.ramp.registered for k in range(14))  # the queue kept
+    _run(ctl, sim, 2.0)
+    assert ctl.cycle is None and len(ctl.cycles) == 1  # none while S stands
 
 
-def test_a_cycle_ends_when_f_passes_the_acceleration_lane_end():
+def _sent(sim, row):
+    return sum(1 for r in sim.commands if r == row)
+
+
+def test_f_is_let_go_at_the_acceleration_lane_end_and_members_after_the_cycle():
     ctl, sim = queued_controller()
     sim.time_s = _release_time(ctl) + 0.05
     ctl.step()
     c = ctl.cycle
     assert c.phase is Phase.RELEASED and c.members
-    sim.put_mainline("F", site.STUDY.merge_end_x + 1.0, P.v_c_mps)  # members' "go" lost
+    sim.put_mainline("F", site.STUDY.merge_end_x + 1.0, P.v_c_mps)  # the members' "go" lost
+    ctl.step()
+    assert ctl.cycle is c and c.f_released and ("lc_mode", "F", 1621) in sim.commands
+    lifted = [row for row in sim.commands if row[0] == "permissions"][-len(c.banned) :]
+    assert {row[1] for row in lifted} == set(c.banned)
+    steered = len([r for r in sim.commands if r[:2] == ("speed", "F")])
+    del sim.vehicles["F"]  # F leaves the network: no longer the cycle's concern
+    _run(ctl, sim, 1.0)
+    assert ctl.cycle is c and len([r for r in sim.commands if r[:2] == ("speed", "F")]) == steered
+    _run(ctl, sim, ControllerConfig().cycle_timeout_s + c.plan.d_m / c.plan.v_c_mps)
+    assert ctl.cycle is None and c.outcome is Outcome.ABORTED and c.reason == Abort.TIMEOUT.value
+    for m in c.members:  # handed back, and let go from the WP its "go" may not have reached
+        assert m.failed and _sent(sim, ("speed_factor", m.veh, 1.0)) >= 1
+        assert _sends(sim, "cancel_stop", m.veh) >= 2
+
+
+def test_a_cycle_whose_f_passes_the_lane_end_before_any_launch_ends():
+    ctl, sim = queued_controller()
+    c = ctl.cycle
+    sim.put_mainline("F", site.STUDY.merge_end_x + 1.0, P.v_c_mps)
     ctl.step()
     assert ctl.cycle is None and c.outcome is Outcome.ABORTED
-    assert c.reason == Abort.F_PASSED_END.value
-    assert all(m.failed for m in c.members) and ("lc_mode", "F", 1621) in sim.commands
-    assert {row[1] for row in sim.commands if row[0] == "speed_factor"} >= {
-        m.veh for m in c.members
-    }
+    assert c.reason == Abort.F_PASSED_END.value and ("lc_mode", "F", 1621) in sim.commands

@@ -37,7 +37,6 @@ from comc_sumo.controller.state import (
     Cycle,
     Ending,
     Outcome,
-    Phase,
     PlanInUse,
     RampBook,
 )
@@ -54,8 +53,9 @@ Queue = list[tuple[str, VehicleState]]
 # A controlled run's identity carries this: it moves whenever the controller's behaviour does
 # within one package version, so older CoMC runs are simulated again (2: the merge guard; 3: the
 # guard from the step before the acceleration lane, fault detections, repeated releases; 4: a
-# held member keeps a speed it can stop from before the lane's end; 5: no platoon towards a
-# vehicle standing on the merge, F released once it passes the acceleration lane's end).
+# held member keeps a speed it can stop from before the lane's end; 5: no F looked for while a
+# vehicle stands on the merge, F released at the acceleration lane's end, a member whose cycle
+# ends is let go from the WP as well as handed back).
 CONTROLLER_REVISION = 5
 
 
@@ -264,11 +264,15 @@ class CoMCController:
         return list(scan.queue), scan.blocked and not scan.approaching
 
     def _watch_obstacles(self, t: float) -> Obstacle | None:
-        """The obstacle on the merge now; a cycle whose platoon has not launched ends for it."""
+        """The obstacle on the merge, read while it matters (F may be looked for, or the
+        running cycle has launched no member yet); such a cycle ends for it."""
         c = self.cycle
-        steered = {m.veh for m in c.members if not m.settled} if c is not None else ()
-        obstacle = self.obstacles.update(t, steered)
-        if obstacle is not None and c is not None and c.phase is Phase.FACILITATING:
+        if (c is not None and c.members) or (c is None and not self.activation.on):
+            self.obstacles.forget()
+            return None
+        obstacle = self.obstacles.update(t, {c.facilitating} if c is not None else ())
+        if obstacle is not None and c is not None:
+            self.obstacles.acted_on.add(obstacle.veh)
             self.runner.end(c, Ending(Outcome.ABORTED, obstacle.reason), t)
             self.cycle = None
         return obstacle
@@ -278,10 +282,6 @@ class CoMCController:
     ) -> None:
         if not queue:
             self._head_since = None
-            return
-        if obstacle is not None:  # no platoon towards it: the queue waits, F is looked for anew
-            self._ready_since = None
-            self.obstacles.paused_s += self.cfg.queue_check_every_s
             return
         self.active = self.planner.next_plan(t, self.active, self.cycles)
         head = queue[0][0]
@@ -297,7 +297,10 @@ class CoMCController:
             return
         if self._ready_since is None or self._ready_since[0] != head:
             self._ready_since = (head, t)  # from now on a cycle is due: look for F
-        if self._appoint(t, queue[:n_wanted], self._ready_since[1]):
+        if obstacle is not None:  # none towards it: the queue waits, as long as it would for F
+            self.obstacles.acted_on.add(obstacle.veh)
+            self.obstacles.paused_s += self.cfg.queue_check_every_s
+        if obstacle is None and self._appoint(t, queue[:n_wanted], self._ready_since[1]):
             self._ready_since = None
             if n_wanted < self.active.n and blocked:
                 self.counters.blocked_requests += 1

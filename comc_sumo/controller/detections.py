@@ -12,6 +12,7 @@ The core and the cycle runner act on these (send again, abort the cycle cleanly)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Container, Iterable, Mapping
 
 from comc_sumo.controller.commands import RESEND_AFTER_S
@@ -31,6 +32,9 @@ F_AHEAD_ALARM_M = 10.0  # F this far ahead of its reference is not slowing: the 
 # queue's vehicles stand behind others, a stopped queue's head moves off within a second or two
 OBSTACLE_STANDING_S = 3.0
 OBSTACLE_CLEAR_M = 30.0
+# ... but not one this close to the acceleration lane's end: a held member stops 5 m before it
+# (decisions.HELD_STOP_MARGIN_M), a handed-back one at it, both waiting for SUMO's merge
+OBSTACLE_LANE_END_M = 7.5
 
 
 def queue_command_missing(
@@ -89,21 +93,25 @@ def standing_since(
     return {veh: since.get(veh, t) for veh, _, speed in rows if speed < QUEUE_SPEED_MPS}
 
 
-def obstacle(
+def obstacles(
     rows: Iterable[tuple[str, float, float]],
     since: Mapping[str, float],
     t: float,
+    *,
     exclude: Container[str] = (),
-) -> tuple[str, float] | None:
-    """The most downstream vehicle of one lane (id, x, speed) that has stood
-    ``OBSTACLE_STANDING_S`` or longer with no vehicle within ``OBSTACLE_CLEAR_M`` ahead of it:
-    (id, x), or None. ``exclude``: vehicles the controller steers itself."""
-    xs = sorted((x for _, x, _ in rows), reverse=True)
+    lane_end_x: float = math.inf,
+) -> list[tuple[str, float]]:
+    """The vehicles of one lane (id, x, speed) that have stood ``OBSTACLE_STANDING_S`` or longer
+    with no vehicle of ``rows`` within ``OBSTACLE_CLEAR_M`` ahead, downstream first: (id, x).
+    Not one within ``OBSTACLE_LANE_END_M`` of the lane's end (it waits there for SUMO's merge,
+    beyond where the platoons merge), nor one of ``exclude`` (steered by the controller)."""
+    out, x_ahead = [], math.inf
     for veh, x, _ in sorted(rows, key=lambda r: -r[1]):
         t0 = since.get(veh)
-        if t0 is None or veh in exclude or t - t0 < OBSTACLE_STANDING_S - TIME_EPS_S:
+        clear = x_ahead - x > OBSTACLE_CLEAR_M
+        x_ahead = x
+        if t0 is None or t - t0 < OBSTACLE_STANDING_S - TIME_EPS_S or not clear:
             continue
-        ahead = [other for other in xs if other > x]
-        if not ahead or ahead[-1] - x > OBSTACLE_CLEAR_M:
-            return veh, x
-    return None
+        if veh not in exclude and x < lane_end_x - OBSTACLE_LANE_END_M:
+            out.append((veh, x))
+    return out

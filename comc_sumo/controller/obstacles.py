@@ -2,13 +2,14 @@
 outer lane along the merging area, with the road clear ahead of it (a breakdown, an incident,
 a vehicle waiting at the acceleration lane's end).
 
-While there is one the controller starts no cycle and ends a cycle whose platoon has not
-launched yet: a platoon sent towards it would stop behind it, or merge beside a lane that does
+While there is one the controller looks for no F and ends a cycle that has launched no member
+yet: a platoon sent towards it would stop behind it, or merge beside a lane that does
 not move (``docs/faults.md``, "A stalled vehicle").
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Container
 from dataclasses import dataclass
 
@@ -16,14 +17,17 @@ from comc_sumo.controller import detections as det
 from comc_sumo.controller.decisions import MERGE_GUARD_REACH_M
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Abort
-from comc_sumo.site import Site
+from comc_sumo.site import Section, Site
 
 Rows = list[tuple[str, float, float]]  # (id, x, speed) on one lane
+Lanes = list[tuple[Section, int]]  # the sections of one lane and its index in each
 
 
 @dataclass(frozen=True)
 class Obstacle:
-    abort: Abort  # which lane it blocks, as a cycle's abort reason names it
+    """A vehicle judged to block the merge, and which lane it blocks (as an abort names it)."""
+
+    abort: Abort
     veh: str
     x_m: float
 
@@ -33,7 +37,7 @@ class Obstacle:
 
 
 class ObstacleWatch:
-    """Reads both lanes at each queue check and remembers who stands since when."""
+    """Reads both lanes when asked and remembers who stands since when."""
 
     def __init__(self, sim: Simulator, site: Site) -> None:
         self.sim, self.site = sim, site
@@ -41,28 +45,37 @@ class ObstacleWatch:
         outer = site.sections_overlapping(
             site.mp_x - MERGE_GUARD_REACH_M, site.merge_end_x + MERGE_GUARD_REACH_M
         )
-        self._lanes = (
-            (Abort.ACCELERATION_LANE_BLOCKED, [(s, 0) for s in merge]),
-            (Abort.OUTER_LANE_BLOCKED, [(s, s.outer_lane) for s in outer]),
+        self._lanes: tuple[tuple[Abort, Lanes, float], ...] = (
+            (Abort.ACCELERATION_LANE_BLOCKED, [(s, 0) for s in merge], site.merge_end_x),
+            (Abort.OUTER_LANE_BLOCKED, [(s, s.outer_lane) for s in outer], math.inf),
         )
-        self._since: dict[Abort, dict[str, float]] = {abort: {} for abort, _ in self._lanes}
-        self.seen: set[str] = set()  # every vehicle judged an obstacle
+        self._since: dict[Abort, dict[str, float]] = {abort: {} for abort, _, _ in self._lanes}
+        self.acted_on: set[str] = set()  # vehicles that paused a request or ended a cycle
         self.paused_s = 0.0  # time requests were held back for one
 
     def update(self, t: float, steered: Container[str] = ()) -> Obstacle | None:
-        """The obstacle now, if any (the acceleration lane's first); ``steered``: vehicles the
-        controller commands itself (a member the guard holds is not an obstacle)."""
+        """The obstacle now, if any (the acceleration lane's first); ``steered``: F and the
+        members the controller commands itself."""
         found = None
-        for abort, lanes in self._lanes:
+        for abort, lanes, end_x in self._lanes:
             rows = self._rows(lanes)
             since = self._since[abort] = det.standing_since(rows, self._since[abort], t)
-            hit = det.obstacle(rows, since, t, steered)
-            if hit is not None and found is None:
-                found = Obstacle(abort, *hit)
-                self.seen.add(hit[0])
+            if found is not None:
+                continue
+            for veh, x in det.obstacles(rows, since, t, exclude=steered, lane_end_x=end_x):
+                # the rows end with the stretch: a queue across its end is not one
+                lead = self.sim.leader(veh, det.OBSTACLE_CLEAR_M)
+                if lead is None or lead[1] > det.OBSTACLE_CLEAR_M:
+                    found = Obstacle(abort, veh, x)
+                    break
         return found
 
-    def _rows(self, lanes) -> Rows:
+    def forget(self) -> None:
+        """Not watched for a while (the readings could not matter): start afresh."""
+        for since in self._since.values():
+            since.clear()
+
+    def _rows(self, lanes: Lanes) -> Rows:
         return [
             (veh, s.x0 + st.pos_m, st.speed_mps)
             for s, index in lanes
@@ -70,4 +83,4 @@ class ObstacleWatch:
         ]
 
     def summary(self) -> dict:
-        return {"obstacles_seen": len(self.seen), "paused_for_obstacle_s": self.paused_s}
+        return {"obstacles_seen": len(self.acted_on), "paused_for_obstacle_s": self.paused_s}

@@ -19,6 +19,7 @@ from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import Abort, Cycle, Ending, Member, Outcome, Phase, RampBook
 from comc_sumo.controller.strategy import Strategy
 from comc_sumo.params import ModelParams
+from comc_sumo.site import Site
 from comc_sumo.trajectory import launch_to_arrive, speed_change, tracking_speed
 
 States = Mapping[str, VehicleState]
@@ -51,26 +52,28 @@ class CycleRunner:
 
     def advance(self, c: Cycle, t: float, states: States) -> bool:
         """One step of the cycle; True while it runs on."""
-        f_state = states.get(c.facilitating)
-        if f_state is None:
-            return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
-        x_f = self.site.mainline_x(f_state.edge, f_state.pos_m)
-        if (  # nobody launched yet: a cycle whose F does not slow ends now
-            c.phase is Phase.FACILITATING
-            and c.f_ref is not None
-            and det.f_not_slowing(t, c.t_brake, x_f, c.f_ref.x(t))
-        ):
-            return self.end(c, Ending(Outcome.ABORTED, Abort.F_NOT_SLOWING.value), t)
-        self._note_crossings(c, t, states, x_f)
-        t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
-        if self.strategy.appointment.adapts_facilitating:
-            t_f_pred = self._adapt_facilitating(c, t, x_f, f_state, t_f_pred, states)
+        if c.f_released:  # past the lane's end: only members are left to settle
+            t_f_pred = c.t_f_mp
+        else:
+            f_state = states.get(c.facilitating)
+            if f_state is None:
+                return self.end(c, Ending(Outcome.ABORTED, Abort.F_LOST.value), t)
+            x_f = self.site.mainline_x(f_state.edge, f_state.pos_m)
+            if c.phase is Phase.FACILITATING:  # nobody launched yet
+                if c.f_ref is not None and det.f_not_slowing(t, c.t_brake, x_f, c.f_ref.x(t)):
+                    return self.end(c, Ending(Outcome.ABORTED, Abort.F_NOT_SLOWING.value), t)
+                if x_f >= self.site.merge_end_x:  # its gap has gone by
+                    return self.end(c, Ending(Outcome.ABORTED, Abort.F_PASSED_END.value), t)
+            self._note_crossings(c, t, states, x_f)
+            t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
+            if self.strategy.appointment.adapts_facilitating:
+                t_f_pred = self._adapt_facilitating(c, t, x_f, f_state, t_f_pred, states)
         nxt = self._handlers[c.phase](c, t, t_f_pred, states)
         if isinstance(nxt, Ending):
             return self.end(c, nxt, t)
         c.phase = nxt
-        if x_f is not None and x_f >= self.site.merge_end_x:  # members left: they fail
-            return self.end(c, Ending(Outcome.ABORTED, Abort.F_PASSED_END.value), t)
+        if not c.f_released and x_f >= self.site.merge_end_x:  # no member can use F's gap now
+            self._release_facilitating(c)
         if dec.timed_out(t, c.t_request, c.plan, self.cfg.cycle_timeout_s):
             return self.end(c, Ending(Outcome.ABORTED, Abort.TIMEOUT.value), t)
         if c.cycle_id <= self.cfg.trace_cycles and t + dec.TIME_EPS_S >= self._next_trace:
@@ -158,7 +161,7 @@ class CycleRunner:
             t, t_f_pred, c.n_planned, x_head, c.plan, self.site.mp_x, self.a_launch, self.dt
         ):
             return Phase.FACILITATING
-        gap = t_f_pred - self._leader_eta(c, t, states)  # from L's actual state
+        gap = t_f_pred - leader_eta(c, t, states, self.site)  # from L's actual state
         k_rel = policy.size(gap, c.plan, c.n_planned)
         c.gap_pred_at_release_s = gap
         if k_rel < 1:
@@ -205,16 +208,6 @@ class CycleRunner:
         c.deferred += len(c.pending)
         c.n_released -= len(c.pending)
         c.pending.clear()
-
-    def _leader_eta(self, c: Cycle, t: float, states: States) -> float:
-        """When L passes (or passed) MP; -inf without a leader."""
-        t_l = c.t_l_mp
-        if c.leader and math.isnan(t_l):
-            l_state = states.get(c.leader)
-            if l_state is not None:
-                x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
-                t_l = dec.time_to_point(t, x_l, l_state.speed_mps, self.site.mp_x)
-        return -math.inf if math.isnan(t_l) else t_l
 
     def _launch(self, c: Cycle, t: float, k: int, veh: str, st: VehicleState, due: float) -> None:
         # a member still moving up in the queue is held from now and launches where it stops
@@ -296,6 +289,13 @@ class CycleRunner:
         )
         self.commands.hand_back(m)
 
+    def _release_facilitating(self, c: Cycle) -> None:
+        """F and the ban let go (at the cycle's end, or once F is past the lane's end)."""
+        c.f_released = True
+        self.commands.lift_ban(c.banned)
+        if self.sim.present(c.facilitating):  # teleporting or not
+            self.commands.release_facilitating(c.facilitating, c.lc_mode_before)
+
     # -- every way out ---------------------------------------------------------------------
     def end(self, c: Cycle, ending: Ending, t: float) -> bool:
         """End the cycle: lift the ban, release F, hand back every member; returns False.
@@ -303,14 +303,14 @@ class CycleRunner:
         c.deferred += len(c.pending)
         c.n_released -= len(c.pending)
         c.pending.clear()
-        self.commands.lift_ban(c.banned)
-        if self.sim.present(c.facilitating):  # teleporting or not
-            self.commands.release_facilitating(c.facilitating, c.lc_mode_before)
+        if not c.f_released:
+            self._release_facilitating(c)
         for m in c.members:
             if not m.settled:
                 m.failed = True
                 if self.sim.present(m.veh):
                     self.commands.hand_back(m)
+                    self.commands.let_go(m.veh)  # its "go" may have been lost at the WP
         involved = {c.facilitating, c.leader, *c.followers, *(m.veh for m in c.members)}
         self.commands.unwatch(v for v in involved if v and self.sim.present(v))
         c.outcome = ending.outcome
@@ -318,3 +318,14 @@ class CycleRunner:
         c.phase = Phase.ABORTED if ending.outcome is Outcome.ABORTED else Phase.DONE
         c.t_end = t
         return False
+
+
+def leader_eta(c: Cycle, t: float, states: States, site: Site) -> float:
+    """When L passes (or passed) MP; -inf without a leader."""
+    t_l = c.t_l_mp
+    if c.leader and math.isnan(t_l):
+        l_state = states.get(c.leader)
+        if l_state is not None:
+            x_l = site.mainline_x(l_state.edge, l_state.pos_m)
+            t_l = dec.time_to_point(t, x_l, l_state.speed_mps, site.mp_x)
+    return -math.inf if math.isnan(t_l) else t_l

@@ -175,6 +175,7 @@ class Cycle:
     t_brake: float = math.nan
     t_pass_d_star: float = math.nan
     t_f_mp: float = math.nan
+    f_released: bool = False  # F and the ban let go at the acceleration lane's end
     t_l_mp: float = math.nan
     t_release: float = math.nan
     t_f_pred_at_release: float = math.nan
