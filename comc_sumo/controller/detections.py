@@ -16,7 +16,12 @@ import math
 from collections.abc import Container, Iterable, Mapping
 
 from comc_sumo.controller.commands import RESEND_AFTER_S
-from comc_sumo.controller.decisions import QUEUE_SPEED_MPS, TIME_EPS_S, WP_SLACK_M
+from comc_sumo.controller.decisions import (
+    ACCEL_LANE_END_MARGIN_M,
+    QUEUE_SPEED_MPS,
+    TIME_EPS_S,
+    WP_SLACK_M,
+)
 from comc_sumo.controller.simulator import VehicleState
 
 # a vehicle switched to the queue type (Krauss: in collision under minGap) needs minGap and
@@ -32,9 +37,9 @@ F_AHEAD_ALARM_M = 10.0  # F this far ahead of its reference is not slowing: the 
 # queue's vehicles stand behind others, a stopped queue's head moves off within a second or two
 OBSTACLE_STANDING_S = 3.0
 OBSTACLE_CLEAR_M = 30.0
-# ... but not one this close to the acceleration lane's end: a held member stops 5 m before it
-# (decisions.HELD_STOP_MARGIN_M), a handed-back one at it, both waiting for SUMO's merge
-OBSTACLE_LANE_END_M = 7.5
+# ... but not one as close to the acceleration lane's end as a member that has failed there
+# (held ones stop 5 m before it, handed-back ones queue at it, waiting for SUMO's merge)
+OBSTACLE_LANE_END_M = ACCEL_LANE_END_MARGIN_M
 
 
 def queue_command_missing(
