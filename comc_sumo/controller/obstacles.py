@@ -1,6 +1,6 @@
 """Watching the merge for an obstacle: a vehicle standing on the acceleration lane, or on the
 outer lane along the merging area, with the road clear ahead of it (a breakdown, an incident,
-a vehicle waiting at the acceleration lane's end).
+a vehicle merging by itself that waits for a gap).
 
 While there is one the controller looks for no F and ends a cycle that has launched no member
 yet: a platoon sent towards it would stop behind it, or merge beside a lane that does
