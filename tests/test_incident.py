@@ -144,7 +144,9 @@ def test_a_stall_changes_the_digest_and_no_stall_keeps_the_study_s():
 
 
 @pytest.mark.parametrize("lane", ["acceleration", "outer"])
-def test_a_short_sumo_run_with_a_stall_stands_where_it_was_put(tmp_path, lane):
+def test_a_short_sumo_run_with_a_stall_stands_where_it_was_put_and_the_controller_waits(
+    tmp_path, lane
+):
     from comc_sumo.cases import BASE, COMC
     from comc_sumo.single_run import run_one
 
@@ -154,3 +156,4 @@ def test_a_short_sumo_run_with_a_stall_stands_where_it_was_put(tmp_path, lane):
         summary = run_one(RunSpec(s, case, 1, 180.0, drain_s=300.0), tmp_path / "out")
         assert summary["stall_stood_lane"] == lane and summary["stall_stood_x_m"] == 2150.0
         assert summary["collisions"] == 0 and summary["teleports"] == 0
+    assert summary["obstacles_seen"] == 1 and summary["paused_for_obstacle_s"] > 0  # CoMC saw it
