@@ -5,7 +5,8 @@ It learns it from what the vehicles report and do: a ramp CAV that does not repo
 mode has not received its queue command, a member standing at the WP after its "go" has not
 received it, a facilitating vehicle running ahead of its braking reference is not slowing, a
 vehicle standing on the acceleration lane or the outer lane with the road clear ahead of it
-blocks the merge (a stalled vehicle, not the tail of a queue).
+blocks the merge (a stalled vehicle, or one merging by itself that waits for a gap; not the
+tail of a queue).
 The core and the cycle runner act on these (send again, abort the cycle cleanly);
 ``docs/faults.md`` says why each threshold sits where it does.
 """
