@@ -53,7 +53,7 @@ class CycleRunner:
     def advance(self, c: Cycle, t: float, states: States) -> bool:
         """One step of the cycle; True while it runs on."""
         if c.f_released:  # past the lane's end: only members are left to settle
-            t_f_pred = c.t_f_mp
+            t_f_pred, x_f = c.t_f_mp, None
         else:
             f_state = states.get(c.facilitating)
             if f_state is None:
@@ -72,7 +72,7 @@ class CycleRunner:
         if isinstance(nxt, Ending):
             return self.end(c, nxt, t)
         c.phase = nxt
-        if not c.f_released and x_f >= self.site.merge_end_x:  # no member can use F's gap now
+        if x_f is not None and x_f >= self.site.merge_end_x:  # no member can use F's gap now
             self._release_facilitating(c)
         if dec.timed_out(t, c.t_request, c.plan, self.cfg.cycle_timeout_s):
             return self.end(c, Ending(Outcome.ABORTED, Abort.TIMEOUT.value), t)
