@@ -147,10 +147,8 @@ class Incident:
             at_stall = x is not None and abs(x - self.stall.x_m) <= STALL_AT_M
             if st.speed_mps < STANDING_MPS and at_stall:
                 self._stood(st)
-            else:
-                self.sim.set_lane_change_mode(
-                    self.vehicle, NO_LANE_CHANGES
-                )  # on its way: keep lane
+            else:  # on its way: it keeps its lane
+                self.sim.set_lane_change_mode(self.vehicle, NO_LANE_CHANGES)
         elif st.speed_mps >= STANDING_MPS:  # its stop is over: it drives on, lanes and all
             if self.sim.lane_change_mode(self.vehicle) == NO_LANE_CHANGES:  # unless given back
                 self.sim.set_lane_change_mode(self.vehicle, self._lc_mode_before)

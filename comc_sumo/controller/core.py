@@ -272,7 +272,7 @@ class CoMCController:
             return None
         obstacle = self.obstacles.update(t, {c.facilitating} if c is not None else ())
         if obstacle is not None and c is not None:
-            self.obstacles.acted_on.add(obstacle.veh)
+            self.obstacles.act_on(obstacle)
             self.runner.end(c, Ending(Outcome.ABORTED, obstacle.reason), t)
             self.cycle = None
         return obstacle
@@ -298,8 +298,7 @@ class CoMCController:
         if self._ready_since is None or self._ready_since[0] != head:
             self._ready_since = (head, t)  # from now on a cycle is due: look for F
         if obstacle is not None:  # none towards it: the queue waits, as long as it would for F
-            self.obstacles.acted_on.add(obstacle.veh)
-            self.obstacles.paused_s += self.cfg.queue_check_every_s
+            self.obstacles.act_on(obstacle, self.cfg.queue_check_every_s)
         if obstacle is None and self._appoint(t, queue[:n_wanted], self._ready_since[1]):
             self._ready_since = None
             if n_wanted < self.active.n and blocked:

@@ -40,7 +40,7 @@ class ObstacleWatch:
     """Reads both lanes when asked and remembers who stands since when."""
 
     def __init__(self, sim: Simulator, site: Site) -> None:
-        self.sim, self.site = sim, site
+        self.sim = sim
         merge = [s for s in site.sections if s.is_merge_area]
         outer = site.sections_overlapping(
             site.mp_x - MERGE_GUARD_REACH_M, site.merge_end_x + MERGE_GUARD_REACH_M
@@ -69,6 +69,11 @@ class ObstacleWatch:
                     found = Obstacle(abort, veh, x)
                     break
         return found
+
+    def act_on(self, obstacle: Obstacle, paused_s: float = 0.0) -> None:
+        """Count an obstacle the controller acted on, and the time it held requests back."""
+        self.acted_on.add(obstacle.veh)
+        self.paused_s += paused_s
 
     def forget(self) -> None:
         """Not watched for a while (the readings could not matter): start afresh."""
