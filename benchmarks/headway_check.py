@@ -23,7 +23,7 @@ def main() -> None:
     print("| cc2 [m] | leader speed [km/h] | h(v) [s] | followers' mean [s] | min | max | error |")
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        for cc2 in (0.0, 4.0):
+        for cc2 in (0.0, 0.5, 4.0):
             for v_kmh in (75.0, 85.0, 100.0):
                 h = platoon_headways(VehicleType(cc2_m=cc2), v_kmh, Path(tmp) / f"{cc2}-{v_kmh}")
                 ref = p.headway_s(v_kmh / KMH_PER_MPS)

@@ -9,6 +9,9 @@ and why:
 * ``cc2=0`` (following variation): W99's default 4 m is a human driver's perception
   threshold that lets the gap drift by up to 4 m before reacting; an automated vehicle holds
   its gap: with cc2 = 0 followers hold h(v) of the plan (``benchmarks/headway_check.py``).
+  Its price: W99's keep-distance band has no width, and a follower held at its safe distance
+  brakes at emergencyDecel when its leader slows; cc2 = 0.5 m removes most of that and
+  keeps h(v) (docs/vehicles-and-measurement.md), but is not the study's vehicle.
 * ``speedDev=0``, ``speedFactor=1``: automated vehicles hold the speed limit exactly
   (120 km/h on the mainline, 60 km/h on the ramp), which is what the plan assumes of the
   outer lane (v_O = 120 km/h). SUMO's default speedDev 0.1 would spread desired speeds by 10 %.

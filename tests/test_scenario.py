@@ -145,3 +145,12 @@ def test_the_vehicle_dimensions_reach_the_plan(tmp_path):
     s = load_scenario(path)
     assert (s.params.length_m, s.params.cc0_m, s.params.cc1_s) == (5.0, 2.0, 1.0)
     assert (s.vehicle.length_m, s.vehicle.min_gap_m, s.vehicle.cc1_s) == (5.0, 2.0, 1.0)
+
+
+def test_cc2_remedy_scenarios_are_the_study_demands_with_only_cc2_changed():
+    for study in ("1A", "1B", "1C", "2A", "2B", "2C"):
+        base = load_scenario(study)
+        remedy = load_scenario(SCENARIO_DIR / "cc2_remedy" / f"{study}-cc2-0.5.toml")
+        assert (remedy.q_m_vph_per_lane, remedy.q_r_vph) == (base.q_m_vph_per_lane, base.q_r_vph)
+        assert remedy.params == base.params and remedy.seeds == base.seeds
+        assert remedy.vehicle == base.vehicle.replace(cc2_m=0.5)
