@@ -18,7 +18,7 @@ and why:
 * ``laneChangeModel="LC2013"`` with its defaults: SUMO's standard motorway lane changer
   (strategic changes to follow the route, cooperative changes to let ramp vehicles in, speed
   gain, keep-right). Nothing is tuned.
-* accel / decel: W99 uses cc8 (3.5 m/s^2 from standstill) and cc9 (1.5 m/s^2 at 80 km/h) in
+* accel / decel: W99 uses cc8 (SUMO's default 2 m/s^2) and cc9 (1.5 m/s^2 at 80 km/h) in
   place of accel; ``decel=4.5`` and ``emergencyDecel=9`` are SUMO's passenger-car defaults.
 
 The HDV (:data:`HUMAN_DEFAULT`) is the same car driven by a person: SUMO's default Krauss

@@ -1,5 +1,7 @@
 """Scenario files: the shipped ones load; a malformed one names its field."""
 
+import dataclasses
+
 import pytest
 
 from comc_sumo.errors import ScenarioError
@@ -151,6 +153,17 @@ def test_cc2_remedy_scenarios_are_the_study_demands_with_only_cc2_changed():
     for study in ("1A", "1B", "1C", "2A", "2B", "2C"):
         base = load_scenario(study)
         remedy = load_scenario(SCENARIO_DIR / "cc2_remedy" / f"{study}-cc2-0.5.toml")
-        assert (remedy.q_m_vph_per_lane, remedy.q_r_vph) == (base.q_m_vph_per_lane, base.q_r_vph)
-        assert remedy.params == base.params and remedy.seeds == base.seeds
         assert remedy.vehicle == base.vehicle.replace(cc2_m=0.5)
+        # what it simulates is the study's but for the vehicle; name, source, family and the
+        # study's reference figures are the file's own
+        own = (
+            "name",
+            "vehicle",
+            "source",
+            "family",
+            "reference_plan",
+            "reference_results",
+        )
+        for f in dataclasses.fields(base):
+            if f.name not in own:
+                assert getattr(remedy, f.name) == getattr(base, f.name), f.name
