@@ -273,13 +273,17 @@ def appoint(
     mp_x: float,
     rate_mps2: float,
     margin_s: float,
+    v_floor_mps: float | None = None,
 ) -> Appointment | None:
     """Appoint F if its leader's gap at MP will hold the platoon (plan assumption 7).
 
     t_F = t + d / v_C is what (17) implies for any P_f <= d v_f / v_C; a vehicle further
     upstream cannot make it even without slowing, so it aims at its earliest arrival at v_C
     (braking as late as possible). The gap holds n when t_F - t_L >= (n + 1) h_C + margin;
-    None means this F would not get the gap the plan assumes: wait.
+    None means this F would not get the gap the plan assumes: wait. With ``v_floor_mps``, an
+    F whose gap is too short is still appointed if slowing earlier, to no less than that
+    speed, brings it to MP late enough: its target is then that later time, and the cycle's
+    F adaptation finds the speed on the way ((d, v_C) fitted to the gap actually coming).
     """
     if v_f <= plan.v_c_mps:
         return None
@@ -292,7 +296,12 @@ def appoint(
     if leader is not None and leader.speed_mps is not None and leader.x_m < mp_x:
         t_l = time_to_point(t, leader.x_m, leader.speed_mps, mp_x)
     if t_f - t_l < (n + 1) * plan.h_c_s + margin_s:
-        return None
+        if v_floor_mps is None:
+            return None
+        need = gap_needed_at(t_l, n, plan, margin_s)
+        if arrival_if_changing_now(t, x_f, v_f, mp_x, v_floor_mps, rate_mps2) < need:
+            return None  # not even at the floor speed, braking now
+        t_f = need
     return Appointment(
         facilitating=f,
         leader=leader.veh if leader is not None else "",

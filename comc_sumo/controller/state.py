@@ -85,6 +85,7 @@ class PlanInUse:
     n: int
     lam_vps: float  # ramp arrival rate the plan was made for
     sc_x: float  # the speed-change position SC = MP - d
+    v_crit_mps: float = 0.0  # the lowest speed (9) allows the mainline (v_crit)
 
     @classmethod
     def of(cls, plan: Plan, params: ModelParams, mp_x: float) -> PlanInUse:
@@ -96,6 +97,7 @@ class PlanInUse:
             n=plan.n,
             lam_vps=plan.q_r_vph / S_PER_H,
             sc_x=mp_x - plan.d_m,
+            v_crit_mps=params.v_crit_mps,
         )
 
     @property

@@ -160,7 +160,12 @@ class PaperAppointment:
             mp_x=mp_x,
             rate_mps2=cfg.speed_change_rate_mps2,
             margin_s=cfg.appointment_margin_s,
+            v_floor_mps=self._floor_mps(plan),
         )
+
+    @staticmethod
+    def _floor_mps(plan) -> float | None:
+        return None  # the plan's v_C or nothing
 
 
 class FlexibleAppointment(PaperAppointment):
@@ -172,6 +177,15 @@ class FlexibleAppointment(PaperAppointment):
     def candidates(self, candidates, plan, v_o_mps, cfg):
         limit_x = self._limit_x(plan, v_o_mps, cfg)
         return decisions.upstream_candidates(candidates, limit_x, cfg.flexible_candidates)
+
+
+class GapFittingAppointment(FlexibleAppointment):
+    """The flexible appointment; a candidate whose leader is too close for the plan's v_C is
+    appointed if slowing earlier, to no less than v_crit (9), opens the gap."""
+
+    @staticmethod
+    def _floor_mps(plan) -> float | None:
+        return plan.v_crit_mps
 
 
 class PaperRelease:
@@ -215,6 +229,10 @@ STRATEGIES: dict[str, Strategy] = {
     # predictive, run only while the measured merge area costs more than CoMC would
     "where-pays": Strategy(
         "where-pays", PredictiveRequest(), FlexibleAppointment(), PendingRelease(), "where-pays"
+    ),
+    # where-pays, with each cycle's F speed fitted to the gap its leader leaves
+    "gap-fit": Strategy(
+        "gap-fit", PredictiveRequest(), GapFittingAppointment(), PendingRelease(), "where-pays"
     ),
 }
 DEFAULT_STRATEGY = "paper"
