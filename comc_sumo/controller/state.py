@@ -85,7 +85,7 @@ class PlanInUse:
     n: int
     lam_vps: float  # ramp arrival rate the plan was made for
     sc_x: float  # the speed-change position SC = MP - d
-    v_crit_mps: float = 0.0  # the lowest speed (9) allows the mainline (v_crit)
+    v_crit_mps: float  # the lowest speed (9) allows the mainline (v_crit)
 
     @classmethod
     def of(cls, plan: Plan, params: ModelParams, mp_x: float) -> PlanInUse:

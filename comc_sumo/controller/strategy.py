@@ -181,7 +181,8 @@ class FlexibleAppointment(PaperAppointment):
 
 class GapFittingAppointment(FlexibleAppointment):
     """The flexible appointment; a candidate whose leader is too close for the plan's v_C is
-    appointed if slowing earlier, to no less than v_crit (9), opens the gap."""
+    appointed if slowing earlier, to no less than v_crit (9), opens the gap (checked at the
+    appointment; F's later adaptations keep their own floor, ``decisions.F_FLOOR_FRACTION``)."""
 
     @staticmethod
     def _floor_mps(plan) -> float | None:
