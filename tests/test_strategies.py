@@ -1,15 +1,18 @@
 """The strategies beside the paper's, on hand-made states: pure rules and a fake simulator."""
 
+import math
+
 import pytest
 
 from comc_sumo import site
 from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.controller import decisions as dec
-from comc_sumo.controller.activation import STRETCH_LEAD_M, WherePays
+from comc_sumo.controller.activation import STRETCH_LEAD_M, AlwaysOn, WherePays
 from comc_sumo.controller.state import Phase, PlanInUse
 from comc_sumo.params import ModelParams
 from comc_sumo.scenario import load_scenario
 from comc_sumo.trajectory import arrival_if_changing_now
+from comc_sumo.vehicles import HUMAN_TYPE_ID
 from tests.fakes import FakeSimulator
 
 PARAMS = ModelParams()
@@ -185,6 +188,65 @@ def test_gap_fit_appoints_an_f_that_opens_the_gap_by_slowing_to_no_less_than_v_c
     assert paper is not None and fit == paper
     paper, fit, need, latest = _gap_fit(60.0)  # not even v_crit opens it: wait, as paper
     assert paper is None and fit is None and need > latest
+
+
+def _fitted_cycle(strategy, v_leader):
+    """1A queue of n at the WP; F at v_O 40 m upstream of SC, its (human) leader 30 m ahead
+    at ``v_leader``: too close for the plan's v_C. A closed loop: F follows its speed
+    commands within +-2.6 / 4.5 m/s^2, L holds its speed. Returns (cycle, request time,
+    F's time at MP, F's lowest speed before MP)."""
+    plan = load_scenario("1A").plan()
+    cfg = ControllerConfig(demand_end_s=7200.0, strategy=strategy)
+    sim = FakeSimulator(10.0)
+    for k in range(plan.n):
+        sim.put_ramp(f"r{k}", cfg.wp_pos_m - k * cfg.queue_spacing_m)
+    x_f = PlanInUse.of(plan, PARAMS, site.STUDY.mp_x).sc_x - 40.0
+    x, v = {"F": x_f, "L": x_f + 30.0}, {"F": PARAMS.v_o_mps, "L": v_leader}
+    sim.put_mainline("F", x["F"], v["F"])
+    sim.put_mainline("L", x["L"], v["L"], vtype=HUMAN_TYPE_ID)
+    sim.leaders["F"] = ("L", 30.0 - PARAMS.length_m)
+    ctl = CoMCController(sim, plan, PARAMS, cfg)
+    ctl.activation = AlwaysOn()  # measuring first is where-pays' business, not this test's
+    ctl.step()
+    c, t_req, t_f_mp, v_min = ctl.cycle, sim.time_s, None, math.inf
+    while c is not None and ctl.cycle is not None and sim.time_s < t_req + 60.0:
+        cmd = [r for r in sim.commands if r[:2] == ("speed", "F")]
+        sim.commands.clear()
+        if cmd and cmd[-1][2] >= 0:
+            v["F"] = max(min(cmd[-1][2], v["F"] + 0.26), v["F"] - 0.45)
+        for k in x:
+            x[k] += v[k] * 0.1
+        sim.time_s = round(sim.time_s + 0.1, 6)
+        if x["F"] < site.STUDY.mp_x:
+            v_min = min(v_min, v["F"])
+        elif t_f_mp is None:
+            t_f_mp = sim.time_s - (x["F"] - site.STUDY.mp_x) / v["F"]
+        for k in x:  # on the mainline until just before its end, then gone
+            if x[k] < site.STUDY.end_x - 40.0:
+                sim.put_mainline(k, x[k], v[k], vtype=HUMAN_TYPE_ID if k == "L" else "cav")
+            else:
+                sim.vehicles.pop(k, None)
+        ctl.step()
+    return c, t_req, t_f_mp, v_min
+
+
+@pytest.mark.parametrize("v_leader", [PARAMS.v_o_mps, 28.0])
+def test_a_fitted_cycle_brings_f_to_mp_as_late_as_the_gap_needs_and_no_slower_than_v_crit(
+    v_leader,
+):
+    for strategy in ("paper", "where-pays"):
+        assert _fitted_cycle(strategy, v_leader)[0] is None  # they wait for another F
+    c, t_req, t_f_mp, v_min = _fitted_cycle("gap-fit", v_leader)
+    p = c.plan
+    t_l = t_req + (c.appointment.p_f_m - 30.0) / v_leader  # L starts 30 m ahead of F
+    need = dec.gap_needed_at(t_l, c.n_planned, p, CFG.appointment_margin_s)
+    assert c.t_brake == pytest.approx(t_req)  # F brakes at once
+    assert t_f_mp == pytest.approx(need, abs=0.1) and v_min >= p.v_crit_mps
+    assert c.n_released == c.n_planned
+
+
+def test_a_fitted_cycle_waits_where_not_even_v_crit_opens_the_gap():
+    assert _fitted_cycle("gap-fit", 24.0)[0] is None
 
 
 def test_speed_to_arrive_meets_the_target_within_its_bounds():
