@@ -164,29 +164,29 @@ def test_f_slows_further_when_its_leader_falls_behind():
     assert c.f_adaptations == 1 and c.t_f_target == pytest.approx(need) and need > before
 
 
-def _gap_fit(gap_short_s):
-    """F at v_O just upstream of the 1A plan's SC, its leader placed so that the paper's
-    appointment misses the gap by ``gap_short_s``; both appointment rules' answers."""
+def _gap_fit(ahead_m, v_leader):
+    """F at v_O just upstream of the 1A plan's SC, its leader ``ahead_m`` ahead at
+    ``v_leader``; both appointment rules' answers, when the gap would hold n, and F's
+    latest arrival at MP (braking now to v_crit)."""
     plan = PlanInUse.of(load_scenario("1A").plan(), PARAMS, site.STUDY.mp_x)
     mp, v_o, margin = site.STUDY.mp_x, PARAMS.v_o_mps, CFG.appointment_margin_s
     x_f = plan.sc_x - 40.0
-    t_f = plan.d_m / plan.v_c_mps  # paper's arrival: F is within d v_f / v_C of MP
-    t_l = t_f + gap_short_s - (plan.n + 1) * plan.h_c_s - margin
-    leader = dec.LeaderSeen("L", mp - t_l * v_o, v_o)
+    leader = dec.LeaderSeen("L", x_f + ahead_m, v_leader)
     kw = {"mp_x": mp, "rate_mps2": 1.5, "margin_s": margin}
     paper = dec.appoint(0.0, plan.n, "F", x_f, v_o, leader, plan, **kw)
     fit = dec.appoint(0.0, plan.n, "F", x_f, v_o, leader, plan, **kw, v_floor_mps=plan.v_crit_mps)
+    need = dec.gap_needed_at(dec.time_to_point(0.0, leader.x_m, v_leader, mp), plan.n, plan, margin)
     latest = arrival_if_changing_now(0.0, x_f, v_o, mp, plan.v_crit_mps, 1.5)
-    return paper, fit, t_f + gap_short_s, latest
+    return paper, fit, need, latest
 
 
 def test_gap_fit_appoints_an_f_that_opens_the_gap_by_slowing_to_no_less_than_v_crit():
-    paper, fit, need, latest = _gap_fit(3.0)
+    paper, fit, need, latest = _gap_fit(30.0, PARAMS.v_o_mps)
     assert paper is None and need < latest  # at v_crit, braking now, F would be late enough
     assert fit is not None and fit.t_f_target == pytest.approx(need) and fit.leader == "L"
-    paper, fit, need, latest = _gap_fit(-0.5)  # the gap holds at v_C: the paper's answer
+    paper, fit, need, latest = _gap_fit(300.0, PARAMS.v_o_mps)  # holds at v_C: paper's answer
     assert paper is not None and fit == paper
-    paper, fit, need, latest = _gap_fit(60.0)  # not even v_crit opens it: wait, as paper
+    paper, fit, need, latest = _gap_fit(30.0, 20.0)  # not even v_crit opens it: wait, as paper
     assert paper is None and fit is None and need > latest
 
 

@@ -136,6 +136,7 @@ class PaperAppointment:
     if its leader leaves the gap the plan assumes (7)."""
 
     adapts_facilitating = False
+    fits_the_gap = False  # F too close to its leader for v_C may slow to v_crit instead
 
     def candidates(self, candidates, plan, v_o_mps, cfg):
         pick = decisions.first_upstream(candidates, self._limit_x(plan, v_o_mps, cfg))
@@ -160,12 +161,8 @@ class PaperAppointment:
             mp_x=mp_x,
             rate_mps2=cfg.speed_change_rate_mps2,
             margin_s=cfg.appointment_margin_s,
-            v_floor_mps=self._floor_mps(plan),
+            v_floor_mps=plan.v_crit_mps if self.fits_the_gap else None,
         )
-
-    @staticmethod
-    def _floor_mps(plan) -> float | None:
-        return None  # the plan's v_C or nothing
 
 
 class FlexibleAppointment(PaperAppointment):
@@ -184,9 +181,7 @@ class GapFittingAppointment(FlexibleAppointment):
     appointed if slowing earlier, to no less than v_crit (9), opens the gap (checked at the
     appointment; F's later adaptations keep their own floor, ``decisions.F_FLOOR_FRACTION``)."""
 
-    @staticmethod
-    def _floor_mps(plan) -> float | None:
-        return plan.v_crit_mps
+    fits_the_gap = True
 
 
 class PaperRelease:
