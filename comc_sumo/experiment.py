@@ -14,7 +14,7 @@ from pathlib import Path
 
 from comc_sumo import layout
 from comc_sumo.cases import Case
-from comc_sumo.controller.core import CONTROLLER_REVISION
+from comc_sumo.controller.core import revisions
 from comc_sumo.errors import ParameterError
 from comc_sumo.faults import FaultSettings
 from comc_sumo.metering import AlineaSettings
@@ -129,7 +129,7 @@ class RunSpec:
         if self.case.is_metered:  # the meter's settings, o_target as it will run
             case_settings = {"meter": digest(dataclasses.asdict(self.meter_settings()))}
         if self.case.is_controlled:
-            case_settings |= {"controller_revision": CONTROLLER_REVISION}
+            case_settings |= revisions(self.case.strategy)
         return {
             "scenario": self.scenario.name,
             "scenario_digest": scenario_digest(self.scenario),
@@ -170,7 +170,7 @@ def run_set(identity: dict) -> str:
 # the simulation settings of a run that tables keep apart (besides scenario and case)
 SETTINGS = ("duration_s", "step_length_s", "drain_s", "lanechange_duration_s")
 # identity keys of one case alone (its label, the meter's and the controller's settings)
-CASE_KEYS = ("case", "meter", "controller_revision")
+CASE_KEYS = ("case", "meter", "controller_revision", "strategy_revision")
 
 
 def setting(identity: dict) -> str:

@@ -22,9 +22,9 @@ from pathlib import Path
 import pandas as pd
 
 from comc_sumo import layout, measure, site
-from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseKind, kind_of
+from comc_sumo.cases import ALINEA, BASE, COMC, Case, CaseError, CaseKind, kind_of
 from comc_sumo.cli import OneLineParser, UsageError, run_main
-from comc_sumo.controller.core import CONTROLLER_REVISION
+from comc_sumo.controller.core import CONTROLLER_REVISION, revisions
 from comc_sumo.degradation import write_degradation
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import CASE_KEYS, SETTINGS, made_by, package_version, setting
@@ -98,7 +98,8 @@ def read_summaries(out: Path, log=_logger.warning) -> pd.DataFrame:
     if stale.any():
         log(
             f"left out {int(stale.sum())} CoMC run(s) under {out} made by an older controller "
-            f"(revision other than {CONTROLLER_REVISION}); the run command redoes them"
+            f"(revision other than {CONTROLLER_REVISION}, or an older revision of its "
+            "strategy); the run command redoes them"
         )
     other |= stale
     moved = ~other & ~runs.apply(_in_its_folder, axis=1)
@@ -119,13 +120,19 @@ def _made_by(run: pd.Series) -> str:
 
 
 def _other_controller(run: pd.Series) -> bool:
-    """A CoMC run whose identity names another controller revision than this one's."""
+    """A CoMC run whose identity names other revisions (controller or strategy) than this
+    one's."""
     identity = run.get("identity")
     if not isinstance(identity, dict) or identity.get("case") is None:
         return False
     if kind_of(identity["case"]) is not CaseKind.COMC:
         return False
-    return identity.get("controller_revision") != CONTROLLER_REVISION
+    try:
+        wanted = revisions(Case.parse(identity["case"]).strategy)
+    except CaseError:  # a strategy this version does not know
+        return True
+    keys = ("controller_revision", "strategy_revision")
+    return any(identity.get(k) != wanted.get(k) for k in keys)
 
 
 def _in_its_folder(run: pd.Series) -> bool:

@@ -12,8 +12,10 @@ import pytest
 
 from comc_sumo import layout
 from comc_sumo.batch import _remove_dead_tmp_folders, run_batch
-from comc_sumo.cases import BASE
+from comc_sumo.cases import BASE, Case
 from comc_sumo.cli import EXIT_INTERRUPTED, run_main
+from comc_sumo.controller.core import CONTROLLER_REVISION
+from comc_sumo.controller.strategy import STRATEGIES
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import RunSpec, run_set, setting
 from comc_sumo.measure import invalid_reasons
@@ -109,6 +111,16 @@ def test_identity_holds_everything_that_defines_a_run():
     c = RunSpec(s.variant(cav_penetration=0.5), BASE, 1, 300.0).identity()
     assert c["scenario_digest"] != a["scenario_digest"]
     assert setting(a) != setting(RunSpec(s, BASE, 1, 600.0).identity())
+
+
+def test_a_strategy_that_moved_has_its_own_revision_and_the_others_keep_their_identity():
+    s = load_scenario("2C")
+    ids = {k: RunSpec(s, Case.named("comc", strategy=k), 1, 300.0).identity() for k in STRATEGIES}
+    assert all(i["controller_revision"] == CONTROLLER_REVISION for i in ids.values())
+    moved = {k for k, i in ids.items() if "strategy_revision" in i}
+    assert moved == {k for k, v in STRATEGIES.items() if v.revision > 1} and "paper" not in moved
+    assert all(ids[k]["strategy_revision"] == STRATEGIES[k].revision for k in moved)
+    assert "controller_revision" not in RunSpec(s, BASE, 1, 300.0).identity()
 
 
 def test_report_leaves_out_runs_of_another_version(tmp_path, capsys):

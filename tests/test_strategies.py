@@ -194,7 +194,7 @@ def _fitted_cycle(strategy, v_leader):
     """1A queue of n at the WP; F at v_O 40 m upstream of SC, its (human) leader 30 m ahead
     at ``v_leader``: too close for the plan's v_C. A closed loop: F follows its speed
     commands within +-2.6 / 4.5 m/s^2, L holds its speed. Returns (cycle, request time,
-    F's time at MP, F's lowest speed before MP)."""
+    F's time at MP, F's lowest speed before MP, the controller)."""
     plan = load_scenario("1A").plan()
     cfg = ControllerConfig(demand_end_s=7200.0, strategy=strategy)
     sim = FakeSimulator(10.0)
@@ -227,7 +227,7 @@ def _fitted_cycle(strategy, v_leader):
             else:
                 sim.vehicles.pop(k, None)
         ctl.step()
-    return c, t_req, t_f_mp, v_min
+    return c, t_req, t_f_mp, v_min, ctl
 
 
 @pytest.mark.parametrize("v_leader", [PARAMS.v_o_mps, 28.0])
@@ -236,13 +236,28 @@ def test_a_fitted_cycle_brings_f_to_mp_as_late_as_the_gap_needs_and_no_slower_th
 ):
     for strategy in ("paper", "where-pays"):
         assert _fitted_cycle(strategy, v_leader)[0] is None  # they wait for another F
-    c, t_req, t_f_mp, v_min = _fitted_cycle("gap-fit", v_leader)
+    c, t_req, t_f_mp, v_min, _ = _fitted_cycle("gap-fit", v_leader)
     p = c.plan
     t_l = t_req + (c.appointment.p_f_m - 30.0) / v_leader  # L starts 30 m ahead of F
     need = dec.gap_needed_at(t_l, c.n_planned, p, CFG.appointment_margin_s)
     assert c.t_brake == pytest.approx(t_req)  # F brakes at once
     assert t_f_mp == pytest.approx(need, abs=0.1) and v_min >= p.v_crit_mps
     assert c.n_released == c.n_planned
+
+
+def test_an_f_braking_upstream_of_sc_has_the_ban_start_where_it_slows_and_lifted_after():
+    c, t_req, *_, ctl = _fitted_cycle("gap-fit", PARAMS.v_o_mps)
+    x_brake = c.plan.sc_x - 40.0  # F brakes at once, 40 m upstream of SC
+    reach = site.STUDY.sections_overlapping(x_brake, site.STUDY.em_x)
+    banned = {s.lane_id(s.inner_lane) for s in reach}
+    assert site.STUDY.section_at(x_brake).x1 <= c.plan.sc_x  # left out by the study's ban
+    assert c.t_brake == pytest.approx(t_req) and set(c.banned) == banned
+    ctl.close()  # however the cycle ends, every lane it banned is as before
+    assert all(ctl.sim.change_permissions(lane, -1) == old for lane, old in c.banned.items())
+    before = site.STUDY.sections_overlapping(c.plan.sc_x, site.STUDY.em_x)
+    for strategy in ("paper", "where-pays"):  # appointed where the gap holds at v_C
+        c = _fitted_cycle(strategy, 38.0)[0]
+        assert set(c.banned) == {s.lane_id(s.inner_lane) for s in before}
 
 
 def test_a_fitted_cycle_waits_where_not_even_v_crit_opens_the_gap():

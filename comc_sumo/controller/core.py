@@ -59,6 +59,15 @@ Queue = list[tuple[str, VehicleState]]
 CONTROLLER_REVISION = 5
 
 
+def revisions(strategy: str) -> dict[str, int]:
+    """The revisions a controlled run's identity carries: the controller's, and the strategy's
+    own once it has moved (runs of the strategies that have not keep their identity)."""
+    own = strategy_named(strategy).revision
+    return {"controller_revision": CONTROLLER_REVISION} | (
+        {"strategy_revision": own} if own > 1 else {}
+    )
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """Choices of the controller that the plan does not fix (``docs/design.md``: why)."""

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller import detections as det
-from comc_sumo.controller.commands import Commands
+from comc_sumo.controller.commands import Commands, ban_lanes
 from comc_sumo.controller.guard import MergeGuard
 from comc_sumo.controller.recorder import Recorder
 from comc_sumo.controller.simulator import Simulator, VehicleState
@@ -113,6 +113,8 @@ class CycleRunner:
             ):
                 return t_target
             c.f_ref, c.t_brake = speed_change(t, x_f, st.speed_mps, v_c, rate), t
+            if self.strategy.appointment.bans_from_braking and x_f < c.plan.sc_x:
+                self._ban_back_to(c, x_f)
         # F holds v_C until the platoon has merged (the cycle's end releases it)
         tau = self.cfg.tracking_tau_s
         v_cmd = tracking_speed(c.f_ref, t, x_f, self.dt, tau, self.params.v_o_mps)
@@ -121,6 +123,11 @@ class CycleRunner:
             return c.t_f_mp
         lag_s = (c.f_ref.x(t) - x_f) / v_c
         return c.f_ref.time_at(self.site.mp_x) + max(lag_s, 0.0)
+
+    def _ban_back_to(self, c: Cycle, x_f: float) -> None:
+        """F slows upstream of SC: ban the inner lanes from F on too (those not yet banned)."""
+        lanes = [lane for lane in ban_lanes(self.site, x_f, c.plan.sc_x) if lane not in c.banned]
+        c.banned.update(self.commands.ban_right_changes(lanes))
 
     def _adapt_facilitating(
         self, c: Cycle, t: float, x_f: float, st: VehicleState, t_f_pred: float, states: States

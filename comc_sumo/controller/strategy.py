@@ -51,6 +51,8 @@ class RequestPolicy(Protocol):
 
 class AppointmentRule(Protocol):
     adapts_facilitating: bool  # F slows further when its leader falls behind the prediction
+    # the ban reaches back to where F starts to slow when that is upstream of SC
+    bans_from_braking: bool
 
     def candidates(
         self,
@@ -137,6 +139,7 @@ class PaperAppointment:
 
     adapts_facilitating = False
     fits_the_gap = False  # F too close to its leader for v_C may slow to v_crit instead
+    bans_from_braking = False  # the study's ban: SC..EM
 
     def candidates(self, candidates, plan, v_o_mps, cfg):
         pick = decisions.first_upstream(candidates, self._limit_x(plan, v_o_mps, cfg))
@@ -179,9 +182,12 @@ class FlexibleAppointment(PaperAppointment):
 class GapFittingAppointment(FlexibleAppointment):
     """The flexible appointment; a candidate whose leader is too close for the plan's v_C is
     appointed if slowing earlier, to no less than v_crit (9), opens the gap (checked at the
-    appointment; F's later adaptations keep their own floor, ``decisions.F_FLOOR_FRACTION``)."""
+    appointment; F's later adaptations keep their own floor, ``decisions.F_FLOOR_FRACTION``).
+    Such an F may start to slow far upstream of SC, so the ban then starts where it does: no
+    inner-lane CAV changes into the gap opening ahead of it."""
 
     fits_the_gap = True
+    bans_from_braking = True
 
 
 class PaperRelease:
@@ -215,6 +221,9 @@ class Strategy:
     appointment: AppointmentRule
     release: ReleasePolicy
     activation: str = "always"  # or "where-pays" (controller.activation)
+    # moves whenever this strategy's own behaviour does (its runs are then simulated again);
+    # beside CONTROLLER_REVISION, which moves with every strategy's (2: gap-fit's ban from F)
+    revision: int = 1
 
 
 STRATEGIES: dict[str, Strategy] = {
@@ -228,7 +237,12 @@ STRATEGIES: dict[str, Strategy] = {
     ),
     # where-pays, with each cycle's F speed fitted to the gap its leader leaves
     "gap-fit": Strategy(
-        "gap-fit", PredictiveRequest(), GapFittingAppointment(), PendingRelease(), "where-pays"
+        "gap-fit",
+        PredictiveRequest(),
+        GapFittingAppointment(),
+        PendingRelease(),
+        "where-pays",
+        revision=2,
     ),
 }
 DEFAULT_STRATEGY = "paper"
