@@ -200,15 +200,49 @@ def solve_plan(
     reason = _infeasible(g, lam, q_r_vph, p)
     if reason is not None:
         return no_plan(reason)
-    return _best_plan(q_m_vph_per_lane, q_r_vph, g, lam, p)
+    return _best_plan(q_m_vph_per_lane, q_r_vph, g, lam, p, _clears_in_time(g, lam, p.d_prime_m))
+
+
+def solve_platoon(
+    q_m_vph_per_lane: float,
+    q_r_vph: float,
+    n: int,
+    *,
+    d_max_m: float,
+    v_c_max_mps: float,
+    rho: float | None = None,
+    params: ModelParams = DEFAULT_PARAMS,
+    lanes: int = 2,
+) -> Plan | None:
+    """The best (v_C, d) for a platoon of exactly ``n``: least delay (1) under (7), (9) and
+    (10), with d <= ``d_max_m`` and v_C <= ``v_c_max_mps``, but without (8). The spacing (8)
+    demands is then the caller's to keep, as measured between cycles (the ``sized``
+    strategy). None when no v_C qualifies."""
+    _validate_demand(q_m_vph_per_lane, q_r_vph)
+    p = _with_overrides(params, rho=rho)
+    if not (isinstance(n, int) and 1 <= n <= p.n_max):
+        raise ParameterError(f"n = {n!r}: give a platoon size of 1 to {p.n_max}")
+    g = _grid(q_m_vph_per_lane, p, lanes)
+    if g.q_o <= 0:
+        return None
+    allowed = g.stable & (g.n == n) & (g.d <= d_max_m) & (g.v_c <= v_c_max_mps)
+    if not allowed.any():
+        return None
+    return _best_plan(q_m_vph_per_lane, q_r_vph, g, q_r_vph / S_PER_H, p, allowed)
 
 
 def _best_plan(
-    q_m_vph_per_lane: float, q_r_vph: float, g: _Grid, lam: float, p: ModelParams
+    q_m_vph_per_lane: float,
+    q_r_vph: float,
+    g: _Grid,
+    lam: float,
+    p: ModelParams,
+    allowed: np.ndarray,
 ) -> Plan:
-    """The feasible (n, v_C) of least total delay (1), with the quantities it implies."""
+    """The (n, v_C) of least total delay (1) among those ``allowed``, with the quantities it
+    implies."""
     m, sum_main, sum_ramp, r, total = _objective(g, lam, p)
-    total = np.where(_clears_in_time(g, lam, p.d_prime_m), total, np.inf)
+    total = np.where(allowed, total, np.inf)
     i, j = np.unravel_index(int(np.argmin(total)), total.shape)
     vc, nn, hc, dd = float(g.v_c[i, 0]), int(g.n[0, j]), float(g.h_c[i, 0]), float(g.d[i, j])
     run_up = dd - nn * hc * vc

@@ -1,12 +1,13 @@
 """The optimiser against the spec: published plans, constraints, bad input, max ramp flow."""
 
+import functools
 import math
 
 import pytest
 
 from comc_sumo.errors import ParameterError
 from comc_sumo.params import ModelParams
-from comc_sumo.plan import NoPlan, Plan, max_ramp_flow, solve_plan
+from comc_sumo.plan import NoPlan, Plan, max_ramp_flow, solve_plan, solve_platoon
 from comc_sumo.scenario import known_scenarios, load_scenario
 
 STUDY_SCENARIOS = ["1A", "1B", "1C", "2A", "2B", "2C"]
@@ -157,3 +158,34 @@ def test_plan_cost_judges_a_plan_at_another_demand():
     assert at_peak["total_delay_s_per_h"] < own.total_delay_s_per_h
     with pytest.raises(ParameterError, match="grid"):
         plan_cost(2300, 500, 81.25, 8)
+
+
+@pytest.mark.parametrize("name", STUDY_SCENARIOS)
+def test_a_platoon_of_the_plans_own_n_gets_the_plans_own_v_c_and_d(name):
+    """Without (8) but with d up to the plan's: at n the plan itself, for fewer a faster v_C
+    over no longer a d that still holds (7), (9) and (10), and clears sooner."""
+    p = ModelParams()
+    s = load_scenario(name)
+    plan = s.plan()
+    solve = functools.partial(
+        solve_platoon, s.q_m_vph_per_lane, s.q_r_vph, d_max_m=plan.d_m, v_c_max_mps=p.v_o_mps
+    )
+    same = solve(plan.n)
+    assert (same.n, same.v_c_kmh, same.d_m) == (plan.n, plan.v_c_kmh, plan.d_m)
+    clearing = (plan.d_m + p.d_prime_m) / plan.w_mps
+    for k in range(1, plan.n):
+        fewer = solve(k)
+        assert fewer.n == k and fewer.v_c_kmh > plan.v_c_kmh and fewer.d_m <= plan.d_m
+        assert fewer.gap_at_mp_s >= fewer.gap_needed_s - 1e-9  # (7)
+        assert fewer.w_mps > 0 and fewer.platoon_accel_mps2 <= p.a_max_mps2 + 1e-9  # (9, 10)
+        assert (fewer.d_m + p.d_prime_m) / fewer.w_mps < clearing
+        assert fewer.sum_delay_main_s / k < plan.sum_delay_main_s / plan.n
+
+
+def test_a_platoon_plan_within_bounds_that_leave_no_v_c_is_none():
+    assert solve_platoon(2000, 300, 4, d_max_m=100.0, v_c_max_mps=40.0) is None  # d short
+    assert solve_platoon(2000, 300, 1, d_max_m=700.0, v_c_max_mps=20.0) is None  # < v_crit
+    slow = solve_platoon(2000, 300, 1, d_max_m=700.0, v_c_max_mps=25.0)
+    assert slow.v_c_mps <= 25.0
+    with pytest.raises(ParameterError, match="n = 0"):
+        solve_platoon(2000, 300, 0, d_max_m=700.0, v_c_max_mps=40.0)

@@ -264,6 +264,51 @@ def test_a_fitted_cycle_waits_where_not_even_v_crit_opens_the_gap():
     assert _fitted_cycle("gap-fit", 24.0)[0] is None
 
 
+def _sized_queue(strategy, queued, t=10.0):
+    """1A: ``queued`` CAVs at rest at the WP and one free F upstream of SC."""
+    plan = load_scenario("1A").plan()
+    cfg = ControllerConfig(demand_end_s=7200.0, strategy=strategy)
+    sim = FakeSimulator(t)
+    for k in range(queued):
+        sim.put_ramp(f"r{k}", cfg.wp_pos_m - k * cfg.queue_spacing_m)
+    sim.put_mainline("F", PlanInUse.of(plan, PARAMS, site.STUDY.mp_x).sc_x - 60.0, 33.0)
+    ctl = CoMCController(sim, plan, PARAMS, cfg)
+    ctl.activation = AlwaysOn()  # measuring first is where-pays' business, not this test's
+    ctl.step()
+    return ctl, sim
+
+
+def test_sized_requests_fewer_than_n_at_once_on_a_plan_of_their_own_gap_fit_waits():
+    assert _sized_queue("gap-fit", 2)[0].cycle is None  # 2 of n = 4
+    ctl, _ = _sized_queue("sized", 2)
+    c, plan = ctl.cycle, ctl.active
+    assert c is not None and c.n_planned == 2 and c.plan.n == 2
+    assert c.plan == ctl.platoon_plans.for_k(plan, 2)
+    assert c.plan.v_c_mps > plan.v_c_mps and c.plan.d_m <= plan.d_m
+    assert c.plan.clearing_s < plan.clearing_s
+    ctl, _ = _sized_queue("sized", 5)  # n or more: the plan as it is
+    assert ctl.cycle.plan == ctl.active and ctl.cycle.n_planned == 4
+
+
+def test_sized_waits_until_the_previous_cycle_has_cleared():
+    ctl, sim = _sized_queue("sized", 2)
+    first = ctl.cycle
+    ctl.close()  # it ends; its two stay queued, F drives on its own again
+    ctl.cycle = None
+    due = first.t_request + first.plan.clearing_s
+    for t in (first.t_request + 10.0, due - 1.0):
+        sim.time_s = t
+        ctl._next_queue_check = 0.0
+        ctl.step()
+        assert ctl.cycle is None
+    sim.time_s = due
+    ctl._next_queue_check = 0.0
+    ctl.step()
+    assert ctl.cycle is not None and ctl.cycle.n_planned == 2
+    assert dec.spacing_kept(due, first.t_request, first.plan.clearing_s)
+    assert not dec.spacing_kept(due - 0.01, first.t_request, first.plan.clearing_s)
+
+
 def test_speed_to_arrive_meets_the_target_within_its_bounds():
     t, x, v = 0.0, site.STUDY.mp_x - 500.0, P.v_c_mps
     for target in (25.0, 30.0):
@@ -347,7 +392,7 @@ def test_paper_is_always_on():
 # -- one short SUMO run per strategy ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("strategy", ["predictive", "where-pays", "gap-fit"])
+@pytest.mark.parametrize("strategy", ["predictive", "where-pays", "gap-fit", "sized"])
 def test_a_short_sumo_run_of_each_strategy_is_safe_and_counts_everyone(tmp_path, strategy):
     from comc_sumo.cases import Case
     from comc_sumo.experiment import RunSpec

@@ -20,7 +20,7 @@ from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import make_activation
 from comc_sumo.controller.commands import Commands, RepeatedReleases, ban_lanes
 from comc_sumo.controller.obstacles import Obstacle, ObstacleWatch
-from comc_sumo.controller.planner import make_planner
+from comc_sumo.controller.planner import PlatoonPlans, make_planner
 from comc_sumo.controller.recorder import (
     Counters,
     Recorder,
@@ -29,7 +29,7 @@ from comc_sumo.controller.recorder import (
     member_table,
 )
 from comc_sumo.controller.recovery import Recovery
-from comc_sumo.controller.running import CycleRunner
+from comc_sumo.controller.running import CycleRunner, launch_due
 from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import (
     Abort,
@@ -176,6 +176,8 @@ class CoMCController:
             self.commands, sim, self.site, cfg.wp_pos_m, cfg.vehicle, self.ramp
         )
         self.obstacles = ObstacleWatch(sim, self.site)
+        v_c_max = math.sqrt(2 * self.a_launch * cfg.wp_to_mp_m)  # what _reachable allows
+        self.platoon_plans = PlatoonPlans(params, self.site, v_c_max)
         self.runner = CycleRunner(
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )
@@ -203,7 +205,7 @@ class CoMCController:
             # is counted and the next request can follow the previous cycle at once
             self._next_queue_check = t + self.cfg.queue_check_every_s
             ramp = self.sim.lane_states(self.site.ramp_lane)
-            self.recovery.check_ramp(t, ramp, self._launch_due())
+            self.recovery.check_ramp(t, ramp, launch_due(self.cycle))
             queue, blocked = self._queue(ramp)
             obstacle = self._watch_obstacles(t)
             if self.cycle is None:
@@ -242,13 +244,6 @@ class CoMCController:
                 else:
                     self.commands.queue_at_wp(veh, self.site.ramp_edge, self.cfg.wp_pos_m)
                     self.recovery.sent(veh, self.sim.time_s)
-
-    def _launch_due(self) -> dict[str, float]:
-        """The running cycle's members still to merge, and when each was to start."""
-        c = self.cycle
-        if c is None:
-            return {}
-        return {m.veh: max(m.ref.t0 + c.shift_s, m.t_launched) for m in c.members if not m.settled}
 
     def _queue(self, ramp: list[tuple[str, VehicleState]]) -> tuple[Queue, bool]:
         """The registered queue head first, and whether a human driver closed it."""
@@ -298,8 +293,12 @@ class CoMCController:
             self._head_since = (head, t)
         demand_over = t >= self.cfg.demand_end_s
         queue = queue + self._joining(t, queue)
-        n_wanted = self.strategy.request.size(
+        request = self.strategy.request
+        n_wanted = request.size(
             len(queue), self.active, t - self._head_since[1], demand_over, blocked, self.cfg
+        )
+        n_wanted, plan = self.platoon_plans.choose(
+            request, n_wanted, len(queue), self.active, t, self.cycles
         )
         if n_wanted is None:
             self._ready_since = None
@@ -308,7 +307,7 @@ class CoMCController:
             self._ready_since = (head, t)  # from now on a cycle is due: look for F
         if obstacle is not None:  # none towards it: the queue waits, as long as it would for F
             self.obstacles.act_on(obstacle, self.cfg.queue_check_every_s)
-        if obstacle is None and self._appoint(t, queue[:n_wanted], self._ready_since[1]):
+        if obstacle is None and self._appoint(t, queue[:n_wanted], self._ready_since[1], plan):
             self._ready_since = None
             if n_wanted < self.active.n and blocked:
                 self.counters.blocked_requests += 1
@@ -342,22 +341,24 @@ class CoMCController:
             if veh not in self.ramp.human and veh not in self.ramp.released:
                 self._let_go(veh)
 
-    def _appoint(self, t: float, queue: Queue, t_due: float) -> bool:
-        """Start a cycle if a fitting facilitating vehicle is there now; False if not."""
+    def _appoint(self, t: float, queue: Queue, t_due: float, plan: PlanInUse) -> bool:
+        """Start a cycle on ``plan`` if a fitting facilitating vehicle is there now."""
         rule = self.strategy.appointment
         for f, x_f in rule.candidates(
-            candidates(self.sim, self.site, self.active.sc_x, self.ramp.human),
-            self.active,
+            candidates(self.sim, self.site, plan.sc_x, self.ramp.human),
+            plan,
             self.params.v_o_mps,
             self.cfg,
         ):
-            a = self._try_facilitating(t, len(queue), f, x_f)
+            a = self._try_facilitating(t, len(queue), f, x_f, plan)
             if a is not None:
-                self._start_cycle(t, a, tuple(v for v, _ in queue), t_due)
+                self._start_cycle(t, a, tuple(v for v, _ in queue), t_due, plan)
                 return True
         return False
 
-    def _try_facilitating(self, t: float, n: int, f: str, x_f: float) -> Appointment | None:
+    def _try_facilitating(
+        self, t: float, n: int, f: str, x_f: float, plan: PlanInUse
+    ) -> Appointment | None:
         """The appointment of F if its leader's gap holds n; None if not."""
         f_state = self.sim.state(f)
         if f_state is None:
@@ -369,19 +370,19 @@ class CoMCController:
             x_l = x_f + lead[1] + self.params.length_m
             leader = dec.LeaderSeen(lead[0], x_l, l_state.speed_mps if l_state else None)
         return self.strategy.appointment.appoint(
-            t, n, f, x_f, f_state.speed_mps, leader, self.active, self.site.mp_x, self.cfg
+            t, n, f, x_f, f_state.speed_mps, leader, plan, self.site.mp_x, self.cfg
         )
 
-    def _start_cycle(self, t: float, a: Appointment, queue: tuple[str, ...], t_due: float) -> None:
-        banned = self.commands.ban_right_changes(
-            ban_lanes(self.site, self.active.sc_x, self.site.em_x)
-        )
+    def _start_cycle(
+        self, t: float, a: Appointment, queue: tuple[str, ...], t_due: float, plan: PlanInUse
+    ) -> None:
+        banned = self.commands.ban_right_changes(ban_lanes(self.site, plan.sc_x, self.site.em_x))
         c = Cycle(
             cycle_id=len(self.cycles) + 1,
             t_request=t,
             n_planned=len(queue),
             appointment=a,
-            plan=self.active,
+            plan=plan,
             lc_mode_before=self.commands.take_facilitating(a.facilitating),
             banned=banned,
             queue=queue,

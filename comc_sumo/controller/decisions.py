@@ -122,6 +122,12 @@ def request_size(
     return queued if (demand_over or starving or blocked) else None
 
 
+def spacing_kept(t: float, previous_request_s: float, previous_clearing_s: float) -> bool:
+    """(8) as measured: the previous cycle's slow state has had its (d + d') / w to clear
+    SC..EM since its request."""
+    return t - previous_request_s >= previous_clearing_s - TIME_EPS_S
+
+
 def time_to_rest(t: float, x: float, speed_mps: float, stop_x: float, decel_mps2: float) -> float:
     """When a vehicle at x comes to rest at stop_x, holding its speed and then braking at
     ``decel_mps2`` (a vehicle already crawling closes the rest at ``QUEUE_SPEED_MPS``)."""

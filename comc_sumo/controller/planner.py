@@ -9,15 +9,17 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Protocol
 
-from comc_sumo.controller.decisions import TIME_EPS_S, rho_estimate
+from comc_sumo.controller.decisions import TIME_EPS_S, rho_estimate, spacing_kept
 from comc_sumo.controller.simulator import Simulator
 from comc_sumo.controller.state import Cycle, PlanInUse
+from comc_sumo.controller.strategy import RequestPolicy
 from comc_sumo.errors import ParameterError
 from comc_sumo.measure import COUNT_PERIOD_S
 from comc_sumo.params import S_PER_H, ModelParams
-from comc_sumo.plan import Plan, solve_plan
+from comc_sumo.plan import Plan, solve_plan, solve_platoon
 from comc_sumo.site import Site
 
 PLAN_MODES = ("fixed", "adaptive")
@@ -139,6 +141,51 @@ class AdaptivePlanner:
         row["reason"] = f"kept the last feasible plan: {reason}"
         self.log.append(row)
         return current
+
+
+class PlatoonPlans:
+    """Plans for a request of k < n vehicles (the ``sized`` strategy): the best (v_C, d) for
+    exactly k (``plan.solve_platoon``) at the demand the current plan was made for, with d no
+    longer than its d (F is looked for where it is) and a v_C the WP's run-up reaches. Each is
+    solved once per plan."""
+
+    def __init__(self, params: ModelParams, site: Site, v_c_max_mps: float) -> None:
+        self.params, self.site, self.v_c_max_mps = params, site, v_c_max_mps
+        self._solved: dict[tuple[PlanInUse, int], PlanInUse | None] = {}
+
+    def for_k(self, current: PlanInUse, k: int) -> PlanInUse | None:
+        key = (current, k)
+        if key not in self._solved:
+            plan = solve_platoon(
+                current.q_m_vph_per_lane,
+                current.lam_vps * S_PER_H,
+                k,
+                d_max_m=current.d_m,
+                v_c_max_mps=self.v_c_max_mps,
+                rho=current.rho,
+                params=self.params,
+                lanes=self.site.lanes,
+            )
+            self._solved[key] = plan and PlanInUse.of(plan, self.params, self.site.mp_x)
+        return self._solved[key]
+
+    def choose(
+        self,
+        request: RequestPolicy,
+        n_wanted: int | None,
+        available: int,
+        current: PlanInUse,
+        t: float,
+        cycles: Sequence[Cycle],
+    ) -> tuple[int | None, PlanInUse]:
+        """How many a request asks for and on which plan: the request policy's size on the
+        current plan, or, for fewer than n, a plan of their own where the policy has one."""
+        if n_wanted is not None and n_wanted >= current.n:
+            return n_wanted, current
+        last = cycles[-1] if cycles else None
+        spaced = last is None or spacing_kept(t, last.t_request, last.plan.clearing_s)
+        own = request.own_plan(available, current, spaced, partial(self.for_k, current))
+        return (own.n, own) if own is not None else (n_wanted, current)
 
 
 def make_planner(

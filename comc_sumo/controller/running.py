@@ -64,7 +64,7 @@ class CycleRunner:
                     return self.end(c, Ending(Outcome.ABORTED, Abort.F_NOT_SLOWING.value), t)
                 if x_f >= self.site.merge_end_x:  # its gap has gone by
                     return self.end(c, Ending(Outcome.ABORTED, Abort.F_PASSED_END.value), t)
-            self._note_crossings(c, t, states, x_f)
+            note_crossings(c, t, states, x_f, self.site)
             t_f_pred = self._steer_facilitating(c, t, x_f, f_state)
             if self.strategy.appointment.adapts_facilitating:
                 t_f_pred = self._adapt_facilitating(c, t, x_f, f_state, t_f_pred, states)
@@ -80,21 +80,6 @@ class CycleRunner:
             self._next_trace = t + self.cfg.trace_every_s
             self.recorder.record_trace(c, t, states)
         return True
-
-    def _note_crossings(self, c: Cycle, t: float, states: States, x_f: float) -> None:
-        if math.isnan(c.t_pass_d_star) and x_f >= self.site.mp_x - c.appointment.d_star_m:
-            c.t_pass_d_star = t
-        if math.isnan(c.t_f_mp) and x_f >= self.site.mp_x:
-            speed = max(states[c.facilitating].speed_mps, dec.MIN_SPEED_MPS)
-            c.t_f_mp = t - (x_f - self.site.mp_x) / speed
-        if c.leader and math.isnan(c.t_l_mp):
-            l_state = states.get(c.leader)
-            if l_state is not None:
-                x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
-                if x_l is not None and x_l >= self.site.mp_x:
-                    c.t_l_mp = t - (x_l - self.site.mp_x) / max(
-                        l_state.speed_mps, dec.MIN_SPEED_MPS
-                    )
 
     def _steer_facilitating(self, c: Cycle, t: float, x_f: float, st: VehicleState) -> float:
         """Brake F when braking now meets t_F, then track the reference; returns F's ETA."""
@@ -325,6 +310,28 @@ class CycleRunner:
         c.phase = Phase.ABORTED if ending.outcome is Outcome.ABORTED else Phase.DONE
         c.t_end = t
         return False
+
+
+def note_crossings(c: Cycle, t: float, states: States, x_f: float, site: Site) -> None:
+    """When F passed d* and MP, and L passed MP (interpolated back to the crossing)."""
+    if math.isnan(c.t_pass_d_star) and x_f >= site.mp_x - c.appointment.d_star_m:
+        c.t_pass_d_star = t
+    if math.isnan(c.t_f_mp) and x_f >= site.mp_x:
+        speed = max(states[c.facilitating].speed_mps, dec.MIN_SPEED_MPS)
+        c.t_f_mp = t - (x_f - site.mp_x) / speed
+    if c.leader and math.isnan(c.t_l_mp):
+        l_state = states.get(c.leader)
+        if l_state is not None:
+            x_l = site.mainline_x(l_state.edge, l_state.pos_m)
+            if x_l is not None and x_l >= site.mp_x:
+                c.t_l_mp = t - (x_l - site.mp_x) / max(l_state.speed_mps, dec.MIN_SPEED_MPS)
+
+
+def launch_due(c: Cycle | None) -> dict[str, float]:
+    """The cycle's members still to merge, and when each was to start."""
+    if c is None:
+        return {}
+    return {m.veh: max(m.ref.t0 + c.shift_s, m.t_launched) for m in c.members if not m.settled}
 
 
 def leader_eta(c: Cycle, t: float, states: States, site: Site) -> float:

@@ -86,6 +86,9 @@ class PlanInUse:
     lam_vps: float  # ramp arrival rate the plan was made for
     sc_x: float  # the speed-change position SC = MP - d
     v_crit_mps: float  # the lowest speed (9) allows the mainline (v_crit)
+    clearing_s: float  # (d + d') / w: how long its slow state takes to clear SC..EM (8)
+    q_m_vph_per_lane: float  # the demand it was made for (a plan per request re-solves it)
+    rho: float
 
     @classmethod
     def of(cls, plan: Plan, params: ModelParams, mp_x: float) -> PlanInUse:
@@ -98,6 +101,9 @@ class PlanInUse:
             lam_vps=plan.q_r_vph / S_PER_H,
             sc_x=mp_x - plan.d_m,
             v_crit_mps=params.v_crit_mps,
+            clearing_s=(plan.d_m + params.d_prime_m) / plan.w_mps,
+            q_m_vph_per_lane=plan.q_m_vph_per_lane,
+            rho=plan.rho,
         )
 
     @property

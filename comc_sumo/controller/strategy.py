@@ -8,7 +8,7 @@ stateless and decides from what it is given (see :mod:`comc_sumo.controller.deci
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -46,6 +46,18 @@ class RequestPolicy(Protocol):
     ) -> int:
         """How many vehicles still approaching the queue (x, speed; head first) a request
         may count on besides the queued ones."""
+        ...
+
+    def own_plan(
+        self,
+        available: int,
+        plan: PlanInUse,
+        spaced: bool,
+        plan_for: Callable[[int], PlanInUse | None],
+    ) -> PlanInUse | None:
+        """A plan of their own for a request of ``available`` < n vehicles (``plan_for(k)``),
+        or None: a request, if one goes, uses the plan as it is. ``spaced``: the previous
+        cycle's slow state has cleared (``decisions.spacing_kept``)."""
         ...
 
 
@@ -114,6 +126,9 @@ class PaperRequest:
     def joining(self, t, n_queued, tail_x, approaching, plan, cfg, a_launch_mps2, mp_x):
         return 0  # only vehicles at rest behind the WP count
 
+    def own_plan(self, available, plan, spaced, plan_for):
+        return None  # n per request, from the hourly demand
+
 
 class PredictiveRequest(PaperRequest):
     """As the paper's, but vehicles still approaching count when they are predicted at rest
@@ -131,6 +146,18 @@ class PredictiveRequest(PaperRequest):
             spacing_m=cfg.queue_spacing_m,
             decel_mps2=cfg.stop_decel_mps2,
         )
+
+
+class SizedRequest(PredictiveRequest):
+    """As ``predictive``, and once the previous cycle's slow state has cleared (8, measured),
+    fewer than n go at once, with the (v_C, d) that is best for their number
+    (``plan.solve_platoon``): in the model a platoon's cost per vehicle grows with its size,
+    so the plan's n is only the spacing (8) asks at the hourly demand."""
+
+    def own_plan(self, available, plan, spaced, plan_for):
+        if not spaced or not 1 <= available < plan.n:
+            return None
+        return plan_for(available)
 
 
 class PaperAppointment:
@@ -243,6 +270,10 @@ STRATEGIES: dict[str, Strategy] = {
         PendingRelease(),
         "where-pays",
         revision=2,
+    ),
+    # gap-fit, with a request of fewer than n once the previous cycle has cleared (8)
+    "sized": Strategy(
+        "sized", SizedRequest(), GapFittingAppointment(), PendingRelease(), "where-pays"
     ),
 }
 DEFAULT_STRATEGY = "paper"
