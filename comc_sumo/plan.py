@@ -157,6 +157,11 @@ def _validate_demand(q_m_vph_per_lane: float, q_r_vph: float | None) -> None:
         raise ParameterError(f"q_r = {q_r_vph!r} veh/h must be a number > 0")
 
 
+def _check_lanes(lanes: int) -> None:
+    if lanes not in (2, 3, 4) or isinstance(lanes, bool):
+        raise ParameterError(f"lanes = {lanes!r}: the plan is for a mainline of 2 to 4 lanes")
+
+
 def _with_overrides(params: ModelParams, **overrides: float | None) -> ModelParams:
     given = {k: v for k, v in overrides.items() if v is not None}
     return params.replace(**given) if given else params
@@ -181,8 +186,7 @@ def solve_plan(
     """
     _validate_demand(q_m_vph_per_lane, q_r_vph)
     p = _with_overrides(params, rho=rho, w_m=w_m, w_r=w_r)
-    if lanes not in (2, 3, 4) or isinstance(lanes, bool):
-        raise ParameterError(f"lanes = {lanes!r}: the plan is for a mainline of 2 to 4 lanes")
+    _check_lanes(lanes)
     g = _grid(q_m_vph_per_lane, p, lanes)
     lam = q_r_vph / S_PER_H
 
@@ -217,11 +221,13 @@ def solve_platoon(
     """The best (v_C, d) for a platoon of exactly ``n``: least delay (1) under (7), (9) and
     (10), with d <= ``d_max_m`` and v_C <= ``v_c_max_mps``, but without (8). The spacing (8)
     demands is then the caller's to keep, as measured between cycles (the ``sized``
-    strategy). None when no v_C qualifies."""
+    strategy). Without (8) the cost falls as v_C nears v_O (d grows), so the bound on d is
+    what sets v_C: the fastest whose d fits. None when no v_C qualifies."""
     _validate_demand(q_m_vph_per_lane, q_r_vph)
     p = _with_overrides(params, rho=rho)
     if not (isinstance(n, int) and 1 <= n <= p.n_max):
         raise ParameterError(f"n = {n!r}: give a platoon size of 1 to {p.n_max}")
+    _check_lanes(lanes)
     g = _grid(q_m_vph_per_lane, p, lanes)
     if g.q_o <= 0:
         return None

@@ -9,6 +9,7 @@ from comc_sumo.controller import CoMCController, ControllerConfig
 from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import STRETCH_LEAD_M, AlwaysOn, WherePays
 from comc_sumo.controller.state import Phase, PlanInUse
+from comc_sumo.controller.strategy import STRATEGIES
 from comc_sumo.params import ModelParams
 from comc_sumo.scenario import load_scenario
 from comc_sumo.trajectory import arrival_if_changing_now
@@ -251,26 +252,36 @@ def test_an_f_braking_upstream_of_sc_has_the_ban_start_where_it_slows_and_lifted
     reach = site.STUDY.sections_overlapping(x_brake, site.STUDY.em_x)
     banned = {s.lane_id(s.inner_lane) for s in reach}
     assert site.STUDY.section_at(x_brake).x1 <= c.plan.sc_x  # left out by the study's ban
-    assert c.t_brake == pytest.approx(t_req) and set(c.banned) == banned
-    ctl.close()  # however the cycle ends, every lane it banned is as before
-    assert all(ctl.sim.change_permissions(lane, -1) == old for lane, old in c.banned.items())
-    before = site.STUDY.sections_overlapping(c.plan.sc_x, site.STUDY.em_x)
-    for strategy in ("paper", "where-pays"):  # appointed where the gap holds at v_C
-        c = _fitted_cycle(strategy, 38.0)[0]
-        assert set(c.banned) == {s.lane_id(s.inner_lane) for s in before}
+    assert c.t_brake == pytest.approx(t_req) and c.x_brake == pytest.approx(x_brake)
+    assert set(c.banned) == banned
+    ctl.close()  # however the cycle ends, every lane it banned is open again
+    open_lane = FakeSimulator().change_permissions("any", -1)
+    assert all(ctl.sim.change_permissions(lane, -1) == open_lane for lane in banned)
+    # the others keep the study's ban (a where-pays F may start slowing upstream of SC after
+    # its adaptation; paper's F, appointed upstream of SC's margin, slows past SC)
+    assert [k for k, v in STRATEGIES.items() if v.appointment.bans_from_braking] == [
+        "gap-fit",
+        "sized",
+    ]
+    c = _fitted_cycle("paper", 38.0)[0]
+    assert c.x_brake > c.plan.sc_x
+    study_ban = site.STUDY.sections_overlapping(c.plan.sc_x, site.STUDY.em_x)
+    assert set(c.banned) == {s.lane_id(s.inner_lane) for s in study_ban}
 
 
 def test_a_fitted_cycle_waits_where_not_even_v_crit_opens_the_gap():
     assert _fitted_cycle("gap-fit", 24.0)[0] is None
 
 
-def _sized_queue(strategy, queued, t=10.0):
-    """1A: ``queued`` CAVs at rest at the WP and one free F upstream of SC."""
+def _sized_queue(strategy, queued, t=10.0, coming=0):
+    """1A: ``queued`` CAVs at rest at the WP (and ``coming`` close behind, still moving) and
+    one free F upstream of SC."""
     plan = load_scenario("1A").plan()
     cfg = ControllerConfig(demand_end_s=7200.0, strategy=strategy)
     sim = FakeSimulator(t)
-    for k in range(queued):
-        sim.put_ramp(f"r{k}", cfg.wp_pos_m - k * cfg.queue_spacing_m)
+    for k in range(queued + coming):
+        speed = 0.0 if k < queued else 1.5
+        sim.put_ramp(f"r{k}", cfg.wp_pos_m - k * cfg.queue_spacing_m - 3.0 * (k >= queued), speed)
     sim.put_mainline("F", PlanInUse.of(plan, PARAMS, site.STUDY.mp_x).sc_x - 60.0, 33.0)
     ctl = CoMCController(sim, plan, PARAMS, cfg)
     ctl.activation = AlwaysOn()  # measuring first is where-pays' business, not this test's
@@ -285,28 +296,50 @@ def test_sized_requests_fewer_than_n_at_once_on_a_plan_of_their_own_gap_fit_wait
     assert c is not None and c.n_planned == 2 and c.plan.n == 2
     assert c.plan == ctl.platoon_plans.for_k(plan, 2)
     assert c.plan.v_c_mps > plan.v_c_mps and c.plan.d_m <= plan.d_m
-    assert c.plan.clearing_s < plan.clearing_s
+    # F is appointed on the own plan: it is due at MP sooner than the scenario plan allows
+    assert c.t_f_target < c.t_request + plan.d_m / plan.v_c_mps - 1.0
     ctl, _ = _sized_queue("sized", 5)  # n or more: the plan as it is
     assert ctl.cycle.plan == ctl.active and ctl.cycle.n_planned == 4
+    ctl, _ = _sized_queue("sized", 1, coming=1)  # only those at rest go on an own plan
+    assert ctl.cycle.n_planned == 1 and ctl.cycle.queue == ("r0",)
 
 
-def test_sized_waits_until_the_previous_cycle_has_cleared():
-    ctl, sim = _sized_queue("sized", 2)
-    first = ctl.cycle
-    ctl.close()  # it ends; its two stay queued, F drives on its own again
-    ctl.cycle = None
-    due = first.t_request + first.plan.clearing_s
-    for t in (first.t_request + 10.0, due - 1.0):
-        sim.time_s = t
-        ctl._next_queue_check = 0.0
+def _closed_after(ctl, sim, brake: bool):
+    """End the running cycle (after F has started slowing, if ``brake``); its vehicles
+    leave, two more queue at the WP and another free CAV stands where F stood."""
+    c = ctl.cycle
+    while brake and math.isnan(c.t_brake):  # F drives on at its speed until it brakes
+        st = sim.vehicles["F"]
+        x = site.STUDY.mainline_x(st.edge, st.pos_m) + st.speed_mps * 0.1
+        sim.put_mainline("F", x, st.speed_mps)
+        sim.time_s = round(sim.time_s + 0.1, 6)
         ctl.step()
-        assert ctl.cycle is None
-    sim.time_s = due
+    ctl.close()
+    for veh in ("F", *c.queue):  # gone; two more wait at the WP, a free CAV where F stood
+        sim.vehicles.pop(veh)
+    for k in range(2):
+        sim.put_ramp(f"s{k}", ctl.cfg.wp_pos_m - k * ctl.cfg.queue_spacing_m)
+    sim.put_mainline("G", ctl.active.sc_x - 60.0, 33.0)
+    return c
+
+
+def _requests_at(ctl, sim, t):
+    sim.time_s = t
     ctl._next_queue_check = 0.0
     ctl.step()
-    assert ctl.cycle is not None and ctl.cycle.n_planned == 2
-    assert dec.spacing_kept(due, first.t_request, first.plan.clearing_s)
-    assert not dec.spacing_kept(due - 0.01, first.t_request, first.plan.clearing_s)
+    return ctl.cycle is not None
+
+
+def test_sized_waits_until_the_previous_slow_state_has_passed_em():
+    ctl, sim = _sized_queue("sized", 2)
+    first = _closed_after(ctl, sim, brake=True)
+    due = first.t_brake + (site.STUDY.em_x - first.x_brake) / first.plan.w_mps
+    assert not _requests_at(ctl, sim, first.t_brake + 10.0)
+    assert not _requests_at(ctl, sim, due - 0.5)
+    assert _requests_at(ctl, sim, due) and ctl.cycle.n_planned == 2
+    ctl, sim = _sized_queue("sized", 2)  # a cycle whose F never slowed leaves nothing
+    first = _closed_after(ctl, sim, brake=False)
+    assert math.isnan(first.t_brake) and _requests_at(ctl, sim, sim.time_s + 0.5)
 
 
 def test_speed_to_arrive_meets_the_target_within_its_bounds():

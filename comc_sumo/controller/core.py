@@ -292,13 +292,14 @@ class CoMCController:
         if self._head_since is None or self._head_since[0] != head:
             self._head_since = (head, t)
         demand_over = t >= self.cfg.demand_end_s
+        at_rest = len(queue)
         queue = queue + self._joining(t, queue)
         request = self.strategy.request
         n_wanted = request.size(
             len(queue), self.active, t - self._head_since[1], demand_over, blocked, self.cfg
         )
         n_wanted, plan = self.platoon_plans.choose(
-            request, n_wanted, len(queue), self.active, t, self.cycles
+            request, n_wanted, at_rest, self.active, t, self.cycles
         )
         if n_wanted is None:
             self._ready_since = None
@@ -316,7 +317,7 @@ class CoMCController:
                 self._let_go(veh)
             self.counters.given_up += len(queue)
             self._head_since = self._ready_since = None
-        elif demand_over and not candidates(self.sim, self.site, self.active.sc_x, self.ramp.human):
+        elif demand_over and not candidates(self.sim, self.site, plan.sc_x, self.ramp.human):
             self._flush(queue)
 
     def _joining(self, t: float, queue: Queue) -> Queue:

@@ -122,10 +122,14 @@ def request_size(
     return queued if (demand_over or starving or blocked) else None
 
 
-def spacing_kept(t: float, previous_request_s: float, previous_clearing_s: float) -> bool:
-    """(8) as measured: the previous cycle's slow state has had its (d + d') / w to clear
-    SC..EM since its request."""
-    return t - previous_request_s >= previous_clearing_s - TIME_EPS_S
+def spacing_kept(t: float, t_brake: float, x_brake: float, em_x: float, w_mps: float) -> bool:
+    """(8) as measured: the slow state the previous F made, growing from where it started
+    slowing (x_brake at t_brake; SC in the model) and moving down at w (6), has passed EM:
+    (EM - x_brake) / w since, the model's (d + d') / w. An F that never slowed (NaN) made
+    none."""
+    if math.isnan(t_brake):
+        return True
+    return t - t_brake >= (em_x - x_brake) / w_mps - TIME_EPS_S
 
 
 def time_to_rest(t: float, x: float, speed_mps: float, stop_x: float, decel_mps2: float) -> float:

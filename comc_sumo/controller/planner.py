@@ -166,25 +166,31 @@ class PlatoonPlans:
                 params=self.params,
                 lanes=self.site.lanes,
             )
-            self._solved[key] = plan and PlanInUse.of(plan, self.params, self.site.mp_x)
+            if plan is not None:
+                plan = PlanInUse.of(plan, self.params, self.site.mp_x)
+            self._solved[key] = plan
         return self._solved[key]
 
     def choose(
         self,
         request: RequestPolicy,
         n_wanted: int | None,
-        available: int,
+        at_rest: int,
         current: PlanInUse,
         t: float,
         cycles: Sequence[Cycle],
     ) -> tuple[int | None, PlanInUse]:
         """How many a request asks for and on which plan: the request policy's size on the
-        current plan, or, for fewer than n, a plan of their own where the policy has one."""
+        current plan, or, for fewer than n, a plan of their own where the policy has one.
+        ``at_rest``: the queued vehicles, head first (those counted as joining in time were
+        judged on the current plan, whose F comes later)."""
         if n_wanted is not None and n_wanted >= current.n:
             return n_wanted, current
         last = cycles[-1] if cycles else None
-        spaced = last is None or spacing_kept(t, last.t_request, last.plan.clearing_s)
-        own = request.own_plan(available, current, spaced, partial(self.for_k, current))
+        spaced = last is None or spacing_kept(
+            t, last.t_brake, last.x_brake, self.site.em_x, last.plan.w_mps
+        )
+        own = request.own_plan(at_rest, current, spaced, partial(self.for_k, current))
         return (own.n, own) if own is not None else (n_wanted, current)
 
 

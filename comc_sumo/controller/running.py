@@ -97,7 +97,7 @@ class CycleRunner:
                 dt=self.dt,
             ):
                 return t_target
-            c.f_ref, c.t_brake = speed_change(t, x_f, st.speed_mps, v_c, rate), t
+            c.f_ref, c.t_brake, c.x_brake = speed_change(t, x_f, st.speed_mps, v_c, rate), t, x_f
             if self.strategy.appointment.bans_from_braking and x_f < c.plan.sc_x:
                 self._ban_back_to(c, x_f)
         # F holds v_C until the platoon has merged (the cycle's end releases it)

@@ -86,9 +86,9 @@ class PlanInUse:
     lam_vps: float  # ramp arrival rate the plan was made for
     sc_x: float  # the speed-change position SC = MP - d
     v_crit_mps: float  # the lowest speed (9) allows the mainline (v_crit)
-    clearing_s: float  # (d + d') / w: how long its slow state takes to clear SC..EM (8)
+    w_mps: float  # shockwave speed (6): the slow state's upstream end moves down at it
     q_m_vph_per_lane: float  # the demand it was made for (a plan per request re-solves it)
-    rho: float
+    rho: float  # share of the spare inner-lane capacity used by left changes (16)
 
     @classmethod
     def of(cls, plan: Plan, params: ModelParams, mp_x: float) -> PlanInUse:
@@ -101,7 +101,7 @@ class PlanInUse:
             lam_vps=plan.q_r_vph / S_PER_H,
             sc_x=mp_x - plan.d_m,
             v_crit_mps=params.v_crit_mps,
-            clearing_s=(plan.d_m + params.d_prime_m) / plan.w_mps,
+            w_mps=plan.w_mps,
             q_m_vph_per_lane=plan.q_m_vph_per_lane,
             rho=plan.rho,
         )
@@ -181,6 +181,7 @@ class Cycle:
     phase: Phase = Phase.FACILITATING
     f_ref: Trajectory | None = None
     t_brake: float = math.nan
+    x_brake: float = math.nan  # where F started slowing: its slow state grows from there
     t_pass_d_star: float = math.nan
     t_f_mp: float = math.nan
     f_released: bool = False  # F and the ban let go at the acceleration lane's end

@@ -50,14 +50,14 @@ class RequestPolicy(Protocol):
 
     def own_plan(
         self,
-        available: int,
+        at_rest: int,
         plan: PlanInUse,
         spaced: bool,
         plan_for: Callable[[int], PlanInUse | None],
     ) -> PlanInUse | None:
-        """A plan of their own for a request of ``available`` < n vehicles (``plan_for(k)``),
-        or None: a request, if one goes, uses the plan as it is. ``spaced``: the previous
-        cycle's slow state has cleared (``decisions.spacing_kept``)."""
+        """A plan of their own for a request of the ``at_rest`` < n queued vehicles
+        (``plan_for(k)``), or None: a request, if one goes, uses the plan as it is.
+        ``spaced``: the previous cycle's slow state has cleared (``decisions.spacing_kept``)."""
         ...
 
 
@@ -126,7 +126,7 @@ class PaperRequest:
     def joining(self, t, n_queued, tail_x, approaching, plan, cfg, a_launch_mps2, mp_x):
         return 0  # only vehicles at rest behind the WP count
 
-    def own_plan(self, available, plan, spaced, plan_for):
+    def own_plan(self, at_rest, plan, spaced, plan_for):
         return None  # n per request, from the hourly demand
 
 
@@ -150,14 +150,14 @@ class PredictiveRequest(PaperRequest):
 
 class SizedRequest(PredictiveRequest):
     """As ``predictive``, and once the previous cycle's slow state has cleared (8, measured),
-    fewer than n go at once, with the (v_C, d) that is best for their number
-    (``plan.solve_platoon``): in the model a platoon's cost per vehicle grows with its size,
-    so the plan's n is only the spacing (8) asks at the hourly demand."""
+    the fewer than n at rest in the queue go at once, with the (v_C, d) that is best for their
+    number (``plan.solve_platoon``): in the model a platoon's cost per vehicle grows with its
+    size, so the plan's n is only the spacing (8) asks at the hourly demand."""
 
-    def own_plan(self, available, plan, spaced, plan_for):
-        if not spaced or not 1 <= available < plan.n:
+    def own_plan(self, at_rest, plan, spaced, plan_for):
+        if not spaced or not 1 <= at_rest < plan.n:
             return None
-        return plan_for(available)
+        return plan_for(at_rest)
 
 
 class PaperAppointment:
@@ -248,8 +248,9 @@ class Strategy:
     appointment: AppointmentRule
     release: ReleasePolicy
     activation: str = "always"  # or "where-pays" (controller.activation)
-    # moves whenever this strategy's own behaviour does (its runs are then simulated again);
-    # beside CONTROLLER_REVISION, which moves with every strategy's (2: gap-fit's ban from F)
+    # moves whenever this strategy's own rules do, so its runs are simulated again (the
+    # controller's CONTROLLER_REVISION moves with what every strategy shares); history in
+    # docs/design.md
     revision: int = 1
 
 
