@@ -6,8 +6,8 @@ import math
 import pytest
 
 from comc_sumo.errors import ParameterError
-from comc_sumo.params import ModelParams
-from comc_sumo.plan import NoPlan, Plan, max_ramp_flow, solve_plan, solve_platoon
+from comc_sumo.params import KMH_PER_MPS, ModelParams
+from comc_sumo.plan import NoPlan, Plan, max_ramp_flow, plan_cost, solve_plan, solve_platoon
 from comc_sumo.scenario import known_scenarios, load_scenario
 
 STUDY_SCENARIOS = ["1A", "1B", "1C", "2A", "2B", "2C"]
@@ -189,3 +189,21 @@ def test_a_platoon_plan_within_bounds_that_leave_no_v_c_is_none():
     assert slow.v_c_mps <= 25.0
     with pytest.raises(ParameterError, match="n = 0"):
         solve_platoon(2000, 300, 0, d_max_m=700.0, v_c_max_mps=40.0)
+
+
+def test_a_platoon_plan_is_the_cheapest_v_c_whose_d_fits():
+    """Brute force over the v_C grid with (7) and (10) written out from the spec: no v_C
+    whose d fits under d_max costs less per cycle than the one chosen."""
+    p, n, d_max = ModelParams(), 2, 700.0
+    chosen = solve_platoon(2000, 300, n, d_max_m=d_max, v_c_max_mps=p.v_o_mps)
+    h_g, best = p.h_g_effective_s, math.inf
+    for i in range(round((p.v_o_kmh - p.v_crit_kmh) / p.v_c_step_kmh)):
+        v_kmh = round(p.v_crit_kmh + p.v_c_step_kmh * i, 6)
+        v = v_kmh / KMH_PER_MPS
+        h_c = p.headway_s(v)
+        d = max(((n + 1) * h_c - h_g) / (1 / v - 1 / p.v_o_mps), n * h_c * v + v**2 / p.a_max_mps2)
+        if d <= d_max:
+            c = plan_cost(2000, 300, v_kmh, n)
+            best = min(best, p.w_m * c["sum_delay_main_s"] + p.w_r * c["sum_delay_ramp_s"])
+    cost = p.w_m * chosen.sum_delay_main_s + p.w_r * chosen.sum_delay_ramp_s
+    assert cost == pytest.approx(best)
