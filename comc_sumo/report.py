@@ -388,7 +388,7 @@ SWEEP_PER_RUN = (  # means per run; SAFETY counts are summed over the seeds
 def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
     """CoMC against base over CAV penetration and planned rho (issue 7), mean over seeds.
 
-    One row per (scenario family, penetration, planned rho) of the CoMC runs, beside the base
+    One row per (scenario family, CoMC case, penetration, planned rho), beside the base
     runs of the same family and penetration (the base does not depend on rho); the change is
     CoMC minus base in % of base. Runs made before mixed traffic count as penetration 1.
     """
@@ -425,18 +425,20 @@ def sweep_table(runs: pd.DataFrame) -> pd.DataFrame:
         table[f"base_{m}"] = [r[m] if r is not None else float("nan") for r in ref]
         table[f"{m}_change_pct"] = 100.0 * (table[f"comc_{m}"] / table[f"base_{m}"] - 1.0)
     return table.sort_values(
-        ["scenario_family", "rho_planned", "cav_penetration"], ascending=[True, True, False]
+        ["scenario_family", "case", "rho_planned", "cav_penetration"],
+        ascending=[True, True, True, False],
     ).reset_index(drop=True)
 
 
 def sweep_markdown(table: pd.DataFrame) -> str:
-    """The README's sweep table: delays base -> CoMC and the change, per penetration and rho."""
+    """The README's sweep table: delays base -> CoMC and the change, per CoMC case,
+    penetration and rho."""
     head = (
-        "| scenario | CAV share | rho (plan) | seeds | all delay [s] base -> CoMC (change) "
+        "| scenario | case | CAV share | rho (plan) | seeds | all delay [s] base -> CoMC (change) "
         "| mainline delay [s] | ramp delay [s] | ramp delay CAV / human [s] | collisions "
         "| teleports | merged in the gap | CAVs let go / run | realised rho |"
     )
-    lines = [head, "|" + "---|" * 13]
+    lines = [head, "|" + "---|" * 14]
 
     def change(r: pd.Series, m: str) -> str:
         return f"{r[f'base_{m}']:.2f} -> {r[f'comc_{m}']:.2f} ({r[f'{m}_change_pct']:+.0f} %)"
@@ -449,7 +451,8 @@ def sweep_markdown(table: pd.DataFrame) -> str:
         )
         let_go = r.get("short_runs_let_go", 0) + r.get("given_up_after_max_hold", 0)
         lines.append(
-            f"| {r['scenario_family']} | {r['cav_penetration']:.2f} | {r['rho_planned']:.1f} "
+            f"| {r['scenario_family']} | {r['case']} | {r['cav_penetration']:.2f} "
+            f"| {r['rho_planned']:.1f} "
             f"| {_seeds_cell(r)} | {change(r, 'all_delay_s')} | {change(r, 'mainline_delay_s')} "
             f"| {change(r, 'ramp_delay_s')} | {split} | {r['collisions']:.0f} "
             f"| {r['teleports']:.0f} | {r['merge_success_rate']:.1%} "

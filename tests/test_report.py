@@ -22,7 +22,7 @@ def run(scenario, case, seed, p, all_delay, rho=None, family="2C"):
         "unfinished": 0,
         "not_inserted": 0,
     }
-    if case == "comc":
+    if case.startswith("comc"):
         row |= {
             "rho_planned": rho,
             "platoon_vehicles": 10,
@@ -55,7 +55,22 @@ def test_sweep_compares_comc_with_the_base_of_the_same_penetration():
     assert t.loc[(1.0, 0.5), "merge_success_rate"] == pytest.approx(0.9)
     assert t.loc[(1.0, 0.5), "seeds"] == 2 and t.loc[(1.0, 0.5), "short_runs_let_go"] == 1.5
     md = sweep_markdown(sweep_table(runs))
-    assert "| 2C | 0.50 | 0.5 | 1 | 20.00 -> 25.00 (+25 %)" in md
+    assert "| 2C | comc | 0.50 | 0.5 | 1 | 20.00 -> 25.00 (+25 %)" in md
+
+
+def test_a_sweep_of_two_strategies_has_a_labelled_row_for_each():
+    runs = pd.DataFrame(
+        [
+            run("2C-cav50", "base", 1, 0.5, 20.0),
+            run("2C-cav50", "comc-where-pays", 1, 0.5, 25.0, rho=0.5),
+            run("2C-cav50", "comc-sized", 1, 0.5, 21.0, rho=0.5),
+            run("2C", "base", 1, 1.0, 10.0),
+            run("2C", "comc-sized", 1, 1.0, 8.0, rho=0.5),
+        ]
+    )
+    md = sweep_markdown(sweep_table(runs))
+    assert "| 2C | comc-sized | 0.50 | 0.5 | 1 | 20.00 -> 21.00 (+5 %)" in md
+    assert "| 2C | comc-where-pays | 0.50 | 0.5 | 1 | 20.00 -> 25.00 (+25 %)" in md
 
 
 def test_runs_made_before_mixed_traffic_count_as_full_penetration():
@@ -139,7 +154,7 @@ def test_case_labels_round_trip():
 def fault_run(case, seed, faults, all_delay, merged=9, collisions=0, aborted=0):
     row = run("2C" if faults == "none" else f"2C-faults-{faults}", case, seed, 1.0, all_delay)
     row |= {"faults": faults, "collisions": collisions}
-    if case == "comc":
+    if case.startswith("comc"):
         row |= {
             "cycles_completed": 4,
             "cycles_partial": 1,
