@@ -8,6 +8,7 @@ import pytest
 from comc_sumo import site
 from comc_sumo.cases import COMC, Case, CaseError
 from comc_sumo.controller import CoMCController, ControllerConfig
+from comc_sumo.controller.activation import AlwaysOn
 from comc_sumo.controller.state import Outcome, Phase
 from comc_sumo.experiment import RunSpec
 from comc_sumo.run import main
@@ -90,16 +91,20 @@ class RecordingSimulator:
         )
 
 
-def drive(tmp_path, until_s, *, scenario="1C", hook=None):
+def drive(tmp_path, until_s, *, scenario="1C", hook=None, strategy="paper"):
     """Run the controller on a scenario's demand up to until_s; hook(t, controller, lib).
 
-    ``scenario``: a name or a Scenario (e.g. a mixed-traffic variant)."""
+    ``scenario``: a name or a Scenario (e.g. a mixed-traffic variant). A strategy other than
+    paper runs always on (its activation's measuring is not what these tests are about)."""
     s = load_scenario(scenario) if isinstance(scenario, str) else scenario
     spec = RunSpec(scenario=s, case=COMC, seed=1, duration_s=until_s)
     cfg, _ = prepare_run_files(spec, tmp_path)
     with SumoSession(cfg, console_log=tmp_path / "sumo.log") as session:
         sim = RecordingSimulator(LibsumoSimulator(session))
-        ctl = CoMCController(sim, s.plan(), s.params, ControllerConfig(demand_end_s=until_s))
+        config = ControllerConfig(demand_end_s=until_s, strategy=strategy)
+        ctl = CoMCController(sim, s.plan(), s.params, config)
+        if strategy != "paper":
+            ctl.activation = AlwaysOn()
         states = []
         while session.time_s < until_s:
             session.step()
@@ -358,6 +363,18 @@ def test_mixed_traffic_human_drivers_take_no_commands(mixed):
     assert len(cycles) >= 3
     assert not set(cycles["facilitating"]) & ctl.ramp.human
     assert not set(members["id"]) & ctl.ramp.human
+    assert_nothing_left_behind(sim, final, gone=tuple(cycles["facilitating"]))
+
+
+@pytest.mark.parametrize("strategy", ["gap-fit", "sized"])
+def test_mixed_traffic_human_drivers_take_no_commands_from_the_new_strategies(tmp_path, strategy):
+    scenario = load_scenario("2C").variant(cav_penetration=0.5)
+    ctl, sim, _, final = drive(tmp_path, 700.0, scenario=scenario, strategy=strategy)
+    cycles = ctl.cycle_table()
+    assert ctl.ramp.human and len(cycles) >= 2
+    assert not (sim.commanded() & ctl.ramp.human)
+    assert not set(cycles["facilitating"]) & ctl.ramp.human
+    assert not set(ctl.member_table()["id"]) & ctl.ramp.human
     assert_nothing_left_behind(sim, final, gone=tuple(cycles["facilitating"]))
 
 
