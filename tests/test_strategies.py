@@ -10,7 +10,8 @@ from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.activation import STRETCH_LEAD_M, AlwaysOn, WherePays
 from comc_sumo.controller.state import Phase, PlanInUse
 from comc_sumo.controller.strategy import STRATEGIES
-from comc_sumo.params import ModelParams
+from comc_sumo.grid import cell_scenario
+from comc_sumo.params import KMH_PER_MPS, ModelParams
 from comc_sumo.scenario import load_scenario
 from comc_sumo.trajectory import arrival_if_changing_now
 from comc_sumo.vehicles import HUMAN_TYPE_ID
@@ -191,21 +192,24 @@ def test_gap_fit_appoints_an_f_that_opens_the_gap_by_slowing_to_no_less_than_v_c
     assert paper is None and fit is None and need > latest
 
 
-def _fitted_cycle(strategy, v_leader):
-    """1A queue of n at the WP; F at v_O 40 m upstream of SC, its (human) leader 30 m ahead
-    at ``v_leader``: too close for the plan's v_C. A closed loop: F follows its speed
-    commands within +-2.6 / 4.5 m/s^2, L holds its speed. Returns (cycle, request time,
-    F's time at MP, F's lowest speed before MP, the controller)."""
-    plan = load_scenario("1A").plan()
+def _fitted_cycle(strategy, v_leader, plan=None):
+    """A queue of n at the WP (1A's plan unless given); F at v_O 40 m upstream of SC, its
+    (human) leader 30 m ahead at ``v_leader`` (too close for the plan's v_C), or none when
+    ``v_leader`` is None. A closed loop: F follows its speed commands within +-2.6 / 4.5
+    m/s^2, L holds its speed. Returns (cycle, request time, F's time at MP, F's lowest speed
+    before MP, the controller)."""
+    plan = plan or load_scenario("1A").plan()
     cfg = ControllerConfig(demand_end_s=7200.0, strategy=strategy)
     sim = FakeSimulator(10.0)
     for k in range(plan.n):
         sim.put_ramp(f"r{k}", cfg.wp_pos_m - k * cfg.queue_spacing_m)
     x_f = PlanInUse.of(plan, PARAMS, site.STUDY.mp_x).sc_x - 40.0
-    x, v = {"F": x_f, "L": x_f + 30.0}, {"F": PARAMS.v_o_mps, "L": v_leader}
+    x, v = {"F": x_f}, {"F": PARAMS.v_o_mps}
     sim.put_mainline("F", x["F"], v["F"])
-    sim.put_mainline("L", x["L"], v["L"], vtype=HUMAN_TYPE_ID)
-    sim.leaders["F"] = ("L", 30.0 - PARAMS.length_m)
+    if v_leader is not None:
+        x["L"], v["L"] = x_f + 30.0, v_leader
+        sim.put_mainline("L", x["L"], v["L"], vtype=HUMAN_TYPE_ID)
+        sim.leaders["F"] = ("L", 30.0 - PARAMS.length_m)
     ctl = CoMCController(sim, plan, PARAMS, cfg)
     ctl.activation = AlwaysOn()  # measuring first is where-pays' business, not this test's
     ctl.step()
@@ -267,6 +271,21 @@ def test_an_f_braking_upstream_of_sc_has_the_ban_start_where_it_slows_and_lifted
     assert c.x_brake > c.plan.sc_x
     study_ban = site.STUDY.sections_overlapping(c.plan.sc_x, site.STUDY.em_x)
     assert set(c.banned) == {s.lane_id(s.inner_lane) for s in study_ban}
+
+
+def test_with_a_short_d_gap_fit_and_sized_slow_f_until_the_platoon_can_reach_mp_first():
+    """2200 / 200 veh/h: d = 378 m, so F would pass MP d / v_C after the request, 4.3 s
+    before a platoon of 2 from this site's WP (260 m up) can get there."""
+    plan = cell_scenario(2200, 200, 3600.0).plan()
+    v_c = plan.v_c_kmh / KMH_PER_MPS
+    run_up = dec.run_up_s(WP_X, site.STUDY.mp_x, v_c, A_LAUNCH)
+    for strategy in ("gap-fit", "sized"):
+        c, t_req, t_f_mp, v_min, _ = _fitted_cycle(strategy, None, plan)
+        due = dec.platoon_due_at_mp(t_req, run_up, c.n_planned, c.plan.h_c_s)
+        assert due > t_req + plan.d_m / v_c + 4.0  # what the plan alone would give F
+        assert t_f_mp >= due - 0.2 and v_min >= dec.F_FLOOR_FRACTION * v_c - 0.5
+    c, t_req, t_f_mp, *_ = _fitted_cycle("where-pays", None, plan)  # the study's F: early
+    assert t_f_mp < dec.platoon_due_at_mp(t_req, run_up, c.n_planned, c.plan.h_c_s) - 3.0
 
 
 def test_a_fitted_cycle_waits_where_not_even_v_crit_opens_the_gap():

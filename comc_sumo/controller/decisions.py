@@ -206,6 +206,14 @@ def speed_to_arrive(
     return hi
 
 
+def platoon_due_at_mp(t_request: float, run_up_s: float, k: int, h_c_s: float) -> float:
+    """The earliest F may pass MP for k members launched from the WP at the request: the
+    head's run-up, then k cooperative headways (the members pass MP h_C apart, ahead of F).
+    The model puts the WP where this always holds ((d - n h_C v_C) / 2 before MP); a site's
+    fixed WP may be further up than a plan with a short d allows."""
+    return t_request + run_up_s + k * h_c_s
+
+
 def gap_needed_at(t_leader: float, k: int, plan: PlanInUse, margin_s: float) -> float:
     """The earliest F may pass MP for k vehicles behind a leader passing at t_leader (7)."""
     return t_leader + (k + 1) * plan.h_c_s + margin_s

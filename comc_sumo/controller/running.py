@@ -118,16 +118,22 @@ class CycleRunner:
         self, c: Cycle, t: float, x_f: float, st: VehicleState, t_f_pred: float, states: States
     ) -> float:
         """Slow F further (within comfort) when L, as it drives now, would leave too short a
-        gap; returns F's new ETA."""
-        l_state = states.get(c.leader) if c.leader else None
-        if l_state is None or not math.isnan(c.t_f_mp):
-            return t_f_pred
-        x_l = self.site.mainline_x(l_state.edge, l_state.pos_m)
-        if x_l is None or x_l >= self.site.mp_x:
+        gap, or (``waits_for_the_platoon``) when F would pass MP before the platoon can get
+        there from the WP; returns F's new ETA."""
+        if not math.isnan(c.t_f_mp):
             return t_f_pred
         k = c.n_planned if c.phase is Phase.FACILITATING else c.n_released
-        t_l = dec.time_to_point(t, x_l, l_state.speed_mps, self.site.mp_x)
-        need = dec.gap_needed_at(t_l, k, c.plan, self.cfg.appointment_margin_s)
+        need = -math.inf
+        if self.strategy.appointment.waits_for_the_platoon:
+            run_up = dec.run_up_s(
+                self.site.mp_x - self.cfg.wp_to_mp_m, self.site.mp_x, c.plan.v_c_mps, self.a_launch
+            )
+            need = dec.platoon_due_at_mp(c.t_request, run_up, k, c.plan.h_c_s)
+        l_state = states.get(c.leader) if c.leader else None
+        x_l = None if l_state is None else self.site.mainline_x(l_state.edge, l_state.pos_m)
+        if x_l is not None and x_l < self.site.mp_x:
+            t_l = dec.time_to_point(t, x_l, l_state.speed_mps, self.site.mp_x)
+            need = max(need, dec.gap_needed_at(t_l, k, c.plan, self.cfg.appointment_margin_s))
         if t_f_pred >= need - dec.ADAPT_DEADBAND_S:
             return t_f_pred
         if c.f_ref is None:  # not braking yet: brake earlier

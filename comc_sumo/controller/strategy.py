@@ -65,6 +65,8 @@ class AppointmentRule(Protocol):
     adapts_facilitating: bool  # F slows further when its leader falls behind the prediction
     # the ban reaches back to where F starts to slow when that is upstream of SC
     bans_from_braking: bool
+    # F's adaptation also keeps it from passing MP before the platoon can from the WP
+    waits_for_the_platoon: bool
 
     def candidates(
         self,
@@ -167,6 +169,7 @@ class PaperAppointment:
     adapts_facilitating = False
     fits_the_gap = False  # F too close to its leader for v_C may slow to v_crit instead
     bans_from_braking = False  # the study's ban: SC..EM
+    waits_for_the_platoon = False
 
     def candidates(self, candidates, plan, v_o_mps, cfg):
         pick = decisions.first_upstream(candidates, self._limit_x(plan, v_o_mps, cfg))
@@ -211,10 +214,13 @@ class GapFittingAppointment(FlexibleAppointment):
     appointed if slowing earlier, to no less than v_crit (9), opens the gap (checked at the
     appointment; F's later adaptations keep their own floor, ``decisions.F_FLOOR_FRACTION``).
     Such an F may start to slow far upstream of SC, so the ban then starts where it does: no
-    inner-lane CAV changes into the gap opening ahead of it."""
+    inner-lane CAV changes into the gap opening ahead of it. F's adaptation also slows it
+    until the platoon can reach MP ahead of it from the site's WP, which a plan with a short
+    d does not allow (``decisions.platoon_due_at_mp``)."""
 
     fits_the_gap = True
     bans_from_braking = True
+    waits_for_the_platoon = True
 
 
 class PaperRelease:
@@ -270,11 +276,11 @@ STRATEGIES: dict[str, Strategy] = {
         GapFittingAppointment(),
         PendingRelease(),
         "where-pays",
-        revision=2,
+        revision=3,
     ),
     # gap-fit, with a request of fewer than n once the previous cycle has cleared (8)
     "sized": Strategy(
-        "sized", SizedRequest(), GapFittingAppointment(), PendingRelease(), "where-pays"
+        "sized", SizedRequest(), GapFittingAppointment(), PendingRelease(), "where-pays", revision=2
     ),
 }
 DEFAULT_STRATEGY = "paper"
