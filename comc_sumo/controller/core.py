@@ -147,6 +147,8 @@ class CoMCController:
         self.cfg = cfg = config or ControllerConfig()
         self.strategy = strategy_named(cfg.strategy)
         self.a_launch = cfg.launch_accel_fraction * params.a_max_mps2
+        # the fastest v_C the WP-to-MP run-up reaches at a_launch (from rest, v^2 = 2 a s)
+        self.v_c_max_mps = math.sqrt(2 * self.a_launch * cfg.wp_to_mp_m)
         if not self._reachable(plan):
             raise ParameterError(
                 f"WP-to-MP run-up {cfg.wp_to_mp_m} m cannot bring the platoon to v_C = "
@@ -176,8 +178,7 @@ class CoMCController:
             self.commands, sim, self.site, cfg.wp_pos_m, cfg.vehicle, self.ramp
         )
         self.obstacles = ObstacleWatch(sim, self.site)
-        v_c_max = math.sqrt(2 * self.a_launch * cfg.wp_to_mp_m)  # what _reachable allows
-        self.platoon_plans = PlatoonPlans(params, self.site, v_c_max)
+        self.platoon_plans = PlatoonPlans(params, self.site, self.v_c_max_mps)
         self.runner = CycleRunner(
             sim, self.commands, params, cfg, self.strategy, self.ramp, self.recorder, self.a_launch
         )
@@ -188,8 +189,7 @@ class CoMCController:
         self._ready_since: tuple[str, float] | None = None  # head, since when a cycle is due
 
     def _reachable(self, plan: Plan) -> bool:
-        v_c = plan.v_c_kmh / KMH_PER_MPS
-        return self.cfg.wp_to_mp_m >= v_c**2 / (2 * self.a_launch)
+        return plan.v_c_kmh / KMH_PER_MPS <= self.v_c_max_mps
 
     # -- the per-step entry point ------------------------------------------------------------
     def step(self) -> None:
