@@ -395,11 +395,12 @@ class LibsumoSimulator:
     def watched(self) -> dict[str, VehicleState]:
         """States of every watched vehicle still in the network, from one call."""
         road, lane, pos, speed = self._vars
+        make = VehicleState._make
         out = {}
         for veh, r in self._veh.getAllSubscriptionResults().items():
             edge = r.get(road, "")
             if edge:  # a teleporting vehicle reports no road
-                out[veh] = VehicleState(edge, r[lane], r[pos], r[speed])
+                out[veh] = make((edge, r[lane], r[pos], r[speed]))
         return out
 
     def state(self, veh: str) -> VehicleState | None:
@@ -452,9 +453,14 @@ class LibsumoSimulator:
     def lane_states(self, lane_id: str) -> list[tuple[str, VehicleState]]:
         """Every vehicle on a lane with its state (two getters each: edge and lane are known)."""
         edge, lane = lane_id.rsplit("_", 1)
-        v = self._veh
+        index, pos, speed, make = (
+            int(lane),
+            self._veh.getLanePosition,
+            self._veh.getSpeed,
+            VehicleState._make,
+        )
         return [
-            (veh, VehicleState(edge, int(lane), v.getLanePosition(veh), v.getSpeed(veh)))
+            (veh, make((edge, index, pos(veh), speed(veh))))
             for veh in self._lib.lane.getLastStepVehicleIDs(lane_id)
         ]
 

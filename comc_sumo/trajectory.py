@@ -11,7 +11,8 @@ A trajectory is a piecewise constant-acceleration profile along the mainline coo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 
 def speed_change_distance_m(d_m: float, p_f_m: float, v_f_mps: float, v_c_mps: float) -> float:
@@ -26,8 +27,9 @@ def speed_change_distance_m(d_m: float, p_f_m: float, v_f_mps: float, v_c_mps: f
     return d_m - (p_f_m - d_m) * v_c_mps / (v_f_mps - v_c_mps)
 
 
-@dataclass(frozen=True)
-class Segment:
+class Segment(NamedTuple):
+    """One stretch of constant acceleration (a tuple: read every step, made cheaply)."""
+
     t0: float
     x0: float
     v0: float
@@ -47,10 +49,18 @@ class Trajectory:
     """Piecewise constant acceleration; before t0 the vehicle is at (x0, v0), held."""
 
     segments: tuple[Segment, ...]
+    # when each segment ends (t0 + duration), worked out once: x and v are read every step
+    _ends: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    # time_at's answers: F's arrival at MP is asked of the same reference every step
+    _times: dict[float, float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_ends", tuple(s.t0 + s.duration for s in self.segments))
+        object.__setattr__(self, "_times", {})
 
     def _segment(self, t: float) -> Segment:
-        for s in self.segments:
-            if t < s.t0 + s.duration:
+        for s, end in zip(self.segments, self._ends, strict=True):
+            if t < end:
                 return s
         return self.segments[-1]
 
@@ -59,17 +69,25 @@ class Trajectory:
         return self.segments[0].t0
 
     def x(self, t: float) -> float:
-        if t <= self.t0:
-            return self.segments[0].x0
+        first = self.segments[0]
+        if t <= first.t0:
+            return first.x0
         return self._segment(t).x(t)
 
     def v(self, t: float) -> float:
-        if t <= self.t0:
-            return self.segments[0].v0
+        first = self.segments[0]
+        if t <= first.t0:
+            return first.v0
         return self._segment(t).v(t)
 
     def time_at(self, x: float) -> float:
         """When the reference passes x (s); inf if it never does."""
+        t = self._times.get(x)
+        if t is None:
+            t = self._times[x] = self._time_at(x)
+        return t
+
+    def _time_at(self, x: float) -> float:
         for s in self.segments:
             end_t = s.t0 + s.duration
             end_x = s.x(end_t) if math.isfinite(s.duration) else math.inf

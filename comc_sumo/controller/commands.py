@@ -140,7 +140,10 @@ class RepeatedReleases:
         self._generation: dict[str, int] = {}  # repeats of an older generation are dropped
 
     def __getattr__(self, name: str):
-        return getattr(self._commands, name)
+        # a pass-through command, looked up once (steer goes out for every member every step)
+        command = getattr(self._commands, name)
+        setattr(self, name, command)
+        return command
 
     # -- commanding again: what was pending for the vehicle is void ------------------------
     def take_facilitating(self, f: str) -> int:

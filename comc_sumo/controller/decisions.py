@@ -12,6 +12,7 @@ import math
 from collections.abc import Container, Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 from comc_sumo.controller.simulator import VehicleState
 from comc_sumo.controller.state import Appointment, PlanInUse
@@ -433,8 +434,7 @@ def nearest_ahead(
     return None if best is None else (best[0], -best[1], best[2])
 
 
-@dataclass(frozen=True)
-class Neighbour:
+class Neighbour(NamedTuple):
     """A vehicle next to a member on the lane it merges into."""
 
     veh: str

@@ -23,6 +23,10 @@ class MergeGuard:
         self.sim, self.commands, self.params, self.cfg = sim, commands, params, cfg
         self.site = cfg.site
         self._rows: Rows | None = None
+        reach = dec.MERGE_GUARD_REACH_M
+        self._merge_area = self.site.sections_overlapping(
+            self.site.mp_x - reach, self.site.merge_end_x + reach
+        )
 
     def new_step(self) -> None:
         """Forget last step's reading of the outer lane (it is read again when needed)."""
@@ -59,7 +63,8 @@ class MergeGuard:
         self, veh: str, x: float, range_m: float
     ) -> tuple[str, float, float] | None:
         """The nearest vehicle behind x on the outer mainline lane: (id, bumper gap, speed)."""
-        best = dec.nearest_behind(self._outer_lane_rows(x - range_m, x), x, exclude=veh)
+        sections = self.site.sections_overlapping(x - range_m, x)
+        best = dec.nearest_behind(self._outer_lane_rows(sections), x, exclude=veh)
         if best is None:
             return None
         return best[0], x - self.params.length_m - best[1], best[2]
@@ -67,15 +72,12 @@ class MergeGuard:
     def _merge_area_rows(self) -> Rows:
         """The outer lane along the merging area, read once a step."""
         if self._rows is None:
-            reach = dec.MERGE_GUARD_REACH_M
-            self._rows = self._outer_lane_rows(
-                self.site.mp_x - reach, self.site.merge_end_x + reach
-            )
+            self._rows = self._outer_lane_rows(self._merge_area)
         return self._rows
 
-    def _outer_lane_rows(self, x0: float, x1: float) -> Rows:
+    def _outer_lane_rows(self, sections) -> Rows:
         return [
             (other, s.x0 + st.pos_m, st.speed_mps)
-            for s in self.site.sections_overlapping(x0, x1)
+            for s in sections
             for other, st in self.sim.lane_states(s.lane_id(s.outer_lane))
         ]

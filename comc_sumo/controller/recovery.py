@@ -43,8 +43,13 @@ class Recovery:
         standing at the WP after their launch time (``launch_due``: vehicle -> when it was to
         start) get their "go" again."""
         rows = list(ramp)
-        skip = self.ramp.released | self.ramp.human | self._queued
-        modes = {veh: self.sim.vehicle_type(veh) for veh, _ in rows if veh not in skip}
+        # each set asked in turn: their union would copy every vehicle released so far
+        released, human, queued = self.ramp.released, self.ramp.human, self._queued
+        modes = {
+            veh: self.sim.vehicle_type(veh)
+            for veh, _ in rows
+            if veh not in released and veh not in human and veh not in queued
+        }
         self._queued.update(veh for veh, mode in modes.items() if mode == QUEUE_TYPE_ID)
         v = self.vehicle
         missing = det.queue_command_missing(

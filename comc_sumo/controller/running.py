@@ -226,6 +226,8 @@ class CycleRunner:
         c.shift_s = shift = t_f_pred - c.t_f_pred_at_release  # the schedule moves with F
         phase = c.phase
         self.guard.new_step()
+        site, dt = self.site, self.dt
+        v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
         for m in c.members:
             if m.settled:
                 continue
@@ -235,15 +237,15 @@ class CycleRunner:
                 if self.sim.present(m.veh):
                     self.commands.hand_back(m)
                 continue
-            section = self.site.section_by_edge.get(st.edge)
-            x = self.site.mainline_x(st.edge, st.pos_m)
+            section = site.section_by_edge.get(st.edge)
             on_main = section is not None
+            x = section.x0 + st.pos_m if on_main else site.mainline_x(st.edge, st.pos_m)
             status = dec.member_status(
                 on_main,
                 on_main and st.lane >= section.outer_lane,
                 x,
                 st.speed_mps if m.held else math.inf,
-                self.site.merge_end_x,
+                site.merge_end_x,
             )
             if status is dec.MemberStatus.MERGED:
                 self._record_merge(c, m, t, x)
@@ -252,10 +254,9 @@ class CycleRunner:
                 m.failed = True
                 self.commands.hand_back(m)
             else:
-                v_max, tau = self.params.v_o_mps, self.cfg.tracking_tau_s
-                v = tracking_speed(m.ref, t - shift, x, self.dt, tau, v_max)
+                v = tracking_speed(m.ref, t - shift, x, dt, tau, v_max)
                 # on the acceleration lane, or onto it this step: merge only where the gap holds
-                if on_main or x + st.speed_mps * self.dt >= self.site.mp_x:
+                if on_main or x + st.speed_mps * dt >= site.mp_x:
                     v = self.guard.judge(m, st, x, v)
                 self.commands.steer(m.veh, v)
         if c.pending:  # after the members: a member launched now is watched from next step
