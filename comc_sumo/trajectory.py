@@ -11,7 +11,6 @@ A trajectory is a piecewise constant-acceleration profile along the mainline coo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 
@@ -44,22 +43,21 @@ class Segment(NamedTuple):
         return self.v0 + self.a * (t - self.t0)
 
 
-@dataclass(frozen=True)
 class Trajectory:
-    """Piecewise constant acceleration; before t0 the vehicle is at (x0, v0), held."""
+    """Piecewise constant acceleration; before t0 the vehicle is at (x0, v0), held.
 
-    segments: tuple[Segment, ...]
-    # when each segment ends (t0 + duration), worked out once: x and v are read every step
-    _ends: tuple[float, ...] = field(init=False, repr=False, compare=False)
-    # time_at's answers: F's arrival at MP is asked of the same reference every step
-    _times: dict[float, float] = field(init=False, repr=False, compare=False)
+    Read every step (x, v) and asked the same arrival time again and again (F's at MP), so
+    each segment's end is worked out once and each ``time_at`` answer is kept."""
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_ends", tuple(s.t0 + s.duration for s in self.segments))
-        object.__setattr__(self, "_times", {})
+    __slots__ = ("_ends", "_times", "segments")
+
+    def __init__(self, segments: tuple[Segment, ...]) -> None:
+        self.segments = segments
+        self._ends = tuple((s.t0 + s.duration, s) for s in segments)  # (end, segment)
+        self._times: dict[float, float] = {}
 
     def _segment(self, t: float) -> Segment:
-        for s, end in zip(self.segments, self._ends, strict=True):
+        for end, s in self._ends:
             if t < end:
                 return s
         return self.segments[-1]
