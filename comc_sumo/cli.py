@@ -7,8 +7,10 @@ never a traceback; library code raises :class:`~comc_sumo.errors.ComcError` for 
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from comc_sumo.errors import ComcError
 
@@ -47,3 +49,11 @@ def run_main(
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+
+
+def exit_process(code: int) -> NoReturn:
+    """End a command's process with ``code``. The objects left are frozen first, so the
+    collector's last passes at exit skip everything pandas and matplotlib loaded (a fixed cost
+    of every run, docs/design.md); exit handlers still run and files are closed as before."""
+    gc.freeze()
+    sys.exit(code)

@@ -23,7 +23,7 @@ import pandas as pd
 from comc_sumo import layout
 from comc_sumo.batch import exclusive, run_batch
 from comc_sumo.cases import ALINEA
-from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.cli import OneLineParser, UsageError, exit_process, run_main
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import DEFAULT_LANECHANGE_DURATION_S, RunSpec
 from comc_sumo.grid import check_durations
@@ -110,4 +110,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -20,7 +20,7 @@ import pandas as pd
 from comc_sumo import layout
 from comc_sumo.batch import exclusive, run_batch
 from comc_sumo.cases import BASE, Case, strategy_names
-from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.cli import OneLineParser, UsageError, exit_process, run_main
 from comc_sumo.controller import STRATEGIES
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import (
@@ -200,4 +200,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -18,7 +18,7 @@ import pandas as pd
 from comc_sumo import layout
 from comc_sumo.batch import DaskExecutor, exclusive, run_batch
 from comc_sumo.cases import KINDS, Case, strategy_names
-from comc_sumo.cli import OneLineParser, UsageError, run_main
+from comc_sumo.cli import OneLineParser, UsageError, exit_process, run_main
 from comc_sumo.controller import PLAN_MODES, STRATEGIES
 from comc_sumo.errors import ComcError
 from comc_sumo.experiment import (
@@ -374,4 +374,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())
