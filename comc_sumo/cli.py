@@ -54,6 +54,7 @@ def run_main(
 def exit_process(code: int) -> NoReturn:
     """End a command's process with ``code``. The objects left are frozen first, so the
     collector's last passes at exit skip everything pandas and matplotlib loaded (a fixed cost
-    of every run, docs/design.md); exit handlers still run and files are closed as before."""
+    of every run, docs/design.md). Exit handlers still run, but the collector finalises none
+    of those objects: a command closes every file it opened before it returns."""
     gc.freeze()
     sys.exit(code)

@@ -49,31 +49,46 @@ class Trajectory:
     Read every step (x, v) and asked the same arrival time again and again (F's at MP), so
     each segment's end is worked out once and each ``time_at`` answer is kept."""
 
-    __slots__ = ("_ends", "_times", "segments")
+    __slots__ = ("_ends", "_segments", "_times")
 
     def __init__(self, segments: tuple[Segment, ...]) -> None:
-        self.segments = segments
-        self._ends = tuple((s.t0 + s.duration, s) for s in segments)  # (end, segment)
+        self._segments = tuple(segments)
+        self._ends = tuple((s.t0 + s.duration, s) for s in self._segments)  # (end, segment)
         self._times: dict[float, float] = {}
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """Read-only: the kept ends and answers belong to these."""
+        return self._segments
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Trajectory):
+            return NotImplemented
+        return self._segments == other._segments
+
+    __hash__ = None  # type: ignore[assignment]  # equal by value, kept answers mutable
+
+    def __repr__(self) -> str:
+        return f"Trajectory({self._segments!r})"
 
     def _segment(self, t: float) -> Segment:
         for end, s in self._ends:
             if t < end:
                 return s
-        return self.segments[-1]
+        return self._segments[-1]
 
     @property
     def t0(self) -> float:
-        return self.segments[0].t0
+        return self._segments[0].t0
 
     def x(self, t: float) -> float:
-        first = self.segments[0]
+        first = self._segments[0]
         if t <= first.t0:
             return first.x0
         return self._segment(t).x(t)
 
     def v(self, t: float) -> float:
-        first = self.segments[0]
+        first = self._segments[0]
         if t <= first.t0:
             return first.v0
         return self._segment(t).v(t)
@@ -86,7 +101,7 @@ class Trajectory:
         return t
 
     def _time_at(self, x: float) -> float:
-        for s in self.segments:
+        for s in self._segments:
             end_t = s.t0 + s.duration
             end_x = s.x(end_t) if math.isfinite(s.duration) else math.inf
             if x <= end_x:

@@ -9,10 +9,13 @@ from comc_sumo import site
 from comc_sumo.controller import ControllerConfig
 from comc_sumo.controller import detections as det
 from comc_sumo.controller.commands import RELEASE_SENDS, RESEND_AFTER_S, Commands, RepeatedReleases
+from comc_sumo.controller.guard import MergeGuard
+from comc_sumo.controller.recovery import Recovery
 from comc_sumo.controller.simulator import VehicleState
-from comc_sumo.controller.state import Abort, Member, Outcome, Phase
+from comc_sumo.controller.state import Abort, Member, Outcome, Phase, RampBook
 from comc_sumo.faults import FaultSettings, FaultyLink
 from comc_sumo.trajectory import launch_to_arrive
+from comc_sumo.vehicles import CAV_DEFAULT, HUMAN_TYPE_ID, QUEUE_TYPE_ID
 
 LENGTH = PARAMS.length_m
 
@@ -317,3 +320,44 @@ def test_a_cycle_whose_f_passes_the_lane_end_before_any_launch_ends():
     ctl.step()
     assert ctl.cycle is None and c.outcome is Outcome.ABORTED
     assert c.reason == Abort.F_PASSED_END.value and ("lc_mode", "F", 1621) in sim.commands
+
+
+def test_the_ramp_check_asks_the_mode_only_of_ramp_cavs_it_has_not_settled():
+    asked = []
+
+    class Counting(FakeSimulator):
+        def vehicle_type(self, veh):
+            asked.append(veh)
+            return super().vehicle_type(veh)
+
+    sim = Counting(0.0)
+    sim.put_ramp("q", WP - 30.0, vtype=QUEUE_TYPE_ID)  # queued: asked once, then known
+    sim.put_ramp("r", WP - 60.0)  # released: drives on by itself
+    sim.put_ramp("h", WP - 90.0, vtype=HUMAN_TYPE_ID)  # human-driven: never commanded
+    book = RampBook()
+    book.released.add("r")
+    book.human.add("h")
+    rec = Recovery(Commands(sim, PARAMS, 1.3), sim, site.STUDY, WP, CAV_DEFAULT, book)
+    for k in range(3):
+        rec.check_ramp(0.5 * k, sim.lane_states(site.STUDY.ramp_lane), {})
+    assert asked == ["q"]
+
+
+def test_the_merge_guard_sees_an_outer_lane_leader_just_past_the_merge_areas_end():
+    sim = FakeSimulator(100.0)
+    end = site.STUDY.merge_end_x
+    s = site.STUDY.section_at(end - 10.0)
+    assert s.is_merge_area
+    sim.put("m", s.edge_id, 0, end - 10.0 - s.x0, 20.0)  # on the acceleration lane
+    sim.put_mainline("lead", end + 5.0, 20.0)  # past the merging area: 10 m bumper to bumper
+    guard = MergeGuard(sim, Commands(sim, PARAMS, 1.3), PARAMS, ControllerConfig())
+    guard.new_step()
+    member = _member()
+    guard.judge(member, sim.vehicles["m"], end - 10.0, 20.0)
+    assert member.held  # 0.5 s at 20 m/s: below the 0.6 s a merge needs
+    far = _member()
+    sim.vehicles.pop("lead")
+    sim.put_mainline("lead", end + 50.0, 20.0)  # 2.75 s ahead: room enough
+    guard.new_step()
+    guard.judge(far, sim.vehicles["m"], end - 10.0, 20.0)
+    assert not far.held

@@ -1,11 +1,9 @@
 """Bad input to the run command: one line on stderr, exit 2, nothing already written touched."""
 
-import gc
 import json
 
 import pytest
 
-from comc_sumo.cli import exit_process
 from comc_sumo.experiment import package_version
 from comc_sumo.run import main
 
@@ -140,13 +138,3 @@ def test_results_from_another_version_are_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "0.0.1" in err[0] and package_version() in err[0]
     assert json.loads((folder / "summary.json").read_text()) == old
-
-
-def test_a_command_ends_with_its_own_exit_status_after_freezing_what_is_left():
-    try:
-        with pytest.raises(SystemExit) as ended:
-            exit_process(2)
-        assert ended.value.code == 2
-        assert gc.get_freeze_count() > 0
-    finally:
-        gc.unfreeze()  # this test process goes on

@@ -1,5 +1,6 @@
 """Short base-case simulations through libsumo: conservation, safety, measurement, determinism."""
 
+import gc
 import json
 import math
 import xml.etree.ElementTree as ET
@@ -9,6 +10,7 @@ import pytest
 
 from comc_sumo import site
 from comc_sumo.cases import BASE, COMC
+from comc_sumo.cli import exit_process
 from comc_sumo.experiment import RunSpec, setting, sweep_variants
 from comc_sumo.measure import ideal_travel_time_s
 from comc_sumo.run import main
@@ -253,3 +255,14 @@ def test_the_fast_readers_of_sumo_outputs_agree_with_the_xml_parser(tmp_path):
     assert lc.values.tolist() == [[0.0, 1000.0, 2.0]]  # the outer lane only, nonzero only
     changes.write_text(changes.read_text().replace("<lane id=", '<lane x="1" id='))
     assert measure.read_outer_lane_changes(changes, site.STUDY).equals(lc)
+
+
+@pytest.mark.parametrize("code", [0, 3])
+def test_a_command_ends_with_its_own_exit_status_after_freezing_what_is_left(code):
+    try:
+        with pytest.raises(SystemExit) as ended:
+            exit_process(code)
+        assert ended.value.code == code
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()  # this test process goes on

@@ -35,11 +35,11 @@ def test_x_and_v_are_the_segments_own_values_at_every_step_and_boundary(ref):
 
 def test_time_at_keeps_each_answer_for_its_own_point():
     ref = speed_change(10.0, 500.0, 33.3, 20.0, 1.0)
-    points = [900.0, 2040.0, 900.0, 520.0, 2040.0, 5000.0]
+    points = [900.0, 2040.0, 900.0, 520.0, 2040.0, 2040.001, 5000.0, 2039.999]
     asked = [ref.time_at(x) for x in points]
     fresh = [speed_change(10.0, 500.0, 33.3, 20.0, 1.0).time_at(x) for x in points]
     assert asked == fresh
-    assert asked[0] < asked[1] < asked[5]  # farther points are passed later
+    assert asked[7] < asked[1] < asked[5] < asked[6]  # farther points are passed later
     assert ref.x(ref.time_at(2040.0)) == pytest.approx(2040.0, abs=1e-9)
 
 
@@ -52,8 +52,15 @@ def test_tracking_speed_is_the_reference_ahead_plus_the_position_error():
     assert tracking_speed(ref, t, x - 500.0, dt, tau, 25.0) == 25.0  # never above v_max
 
 
-def test_a_segment_is_a_plain_tuple_of_its_five_numbers():
-    seg = Segment(1.0, 2.0, 3.0, 0.5, 4.0)
-    assert tuple(seg) == (1.0, 2.0, 3.0, 0.5, 4.0)
+def test_a_segment_is_constant_acceleration_kinematics():
+    seg = Segment(t0=1.0, x0=2.0, v0=3.0, a=0.5, duration=4.0)
     assert seg.x(3.0) == 2.0 + 3.0 * 2.0 + 0.5 * 0.5 * 4.0
     assert seg.v(3.0) == 3.0 + 0.5 * 2.0
+
+
+def test_trajectories_are_equal_by_their_segments_and_their_segments_stay_theirs():
+    a, b = speed_change(1.0, 2.0, 30.0, 20.0, 1.0), speed_change(1.0, 2.0, 30.0, 20.0, 1.0)
+    assert a == b and a != speed_change(1.0, 2.0, 30.0, 21.0, 1.0)
+    assert repr(a).startswith("Trajectory((Segment(")
+    with pytest.raises(AttributeError):
+        a.segments = b.segments  # the kept ends and answers belong to the segments

@@ -140,10 +140,12 @@ class RepeatedReleases:
         self._generation: dict[str, int] = {}  # repeats of an older generation are dropped
 
     def __getattr__(self, name: str):
-        # a pass-through command, looked up once (steer goes out for every member every step)
-        command = getattr(self._commands, name)
-        setattr(self, name, command)
-        return command
+        # a pass-through command, looked up once (steer goes out for every member every step);
+        # anything else (a count) is read afresh
+        value = getattr(self._commands, name)
+        if callable(value):
+            setattr(self, name, value)
+        return value
 
     # -- commanding again: what was pending for the vehicle is void ------------------------
     def take_facilitating(self, f: str) -> int:

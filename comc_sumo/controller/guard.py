@@ -14,6 +14,7 @@ from comc_sumo.controller import decisions as dec
 from comc_sumo.controller.simulator import Simulator, VehicleState
 from comc_sumo.controller.state import Member
 from comc_sumo.params import ModelParams
+from comc_sumo.site import Section
 
 Rows = list[tuple[str, float, float]]  # (id, x, speed) on the outer lane
 
@@ -75,7 +76,7 @@ class MergeGuard:
             self._rows = self._outer_lane_rows(self._merge_area)
         return self._rows
 
-    def _outer_lane_rows(self, sections) -> Rows:
+    def _outer_lane_rows(self, sections: tuple[Section, ...]) -> Rows:
         return [
             (other, s.x0 + st.pos_m, st.speed_mps)
             for s in sections

@@ -239,6 +239,7 @@ class CycleRunner:
                 continue
             section = site.section_by_edge.get(st.edge)
             on_main = section is not None
+            # site.mainline_x, its section branch written out (the section is at hand)
             x = section.x0 + st.pos_m if on_main else site.mainline_x(st.edge, st.pos_m)
             status = dec.member_status(
                 on_main,
