@@ -453,12 +453,8 @@ class LibsumoSimulator:
     def lane_states(self, lane_id: str) -> list[tuple[str, VehicleState]]:
         """Every vehicle on a lane with its state (two getters each: edge and lane are known)."""
         edge, lane = lane_id.rsplit("_", 1)
-        index, pos, speed, make = (
-            int(lane),
-            self._veh.getLanePosition,
-            self._veh.getSpeed,
-            VehicleState._make,
-        )
+        index, make = int(lane), VehicleState._make
+        pos, speed = self._veh.getLanePosition, self._veh.getSpeed  # looked up once a lane
         return [
             (veh, make((edge, index, pos(veh), speed(veh))))
             for veh in self._lib.lane.getLastStepVehicleIDs(lane_id)
