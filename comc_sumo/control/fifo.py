@@ -13,6 +13,13 @@ Inner-lane CAVs may not change into the outer lane anywhere on the two zones (th
 ban CoMC uses, here for the whole run), and controlled outer-lane vehicles keep their lane.
 A human driver is never commanded: its time is predicted from its speed when it enters and
 kept, and the next vehicle is scheduled after it.
+
+The schedule is revised while a vehicle drives to it: when the vehicle scheduled before it on
+the outer lane (a mainline vehicle, or a ramp vehicle once merged) trails its own reference,
+because the lane ahead cannot hold the merging speed, the vehicle's reference is delayed by
+that lag (:class:`~comc_sumo.model.fifo.Shifted`), so that the separations the schedule gave
+hold between the vehicles themselves. Its revised time is the one it is measured against; the
+time given at entry is kept beside it (docs/fifo.md: "Revising the schedule").
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ import pandas as pd
 from comc_sumo.control.base import EVERY_STEP, check_table_keys, settings_from
 from comc_sumo.control.lanes import ban_right_changes, lift_ban
 from comc_sumo.errors import ParameterError
-from comc_sumo.model.fifo import Bounds, Reference, Schedule
+from comc_sumo.model.fifo import Bounds, Reference, Schedule, Shifted, lag_s
 from comc_sumo.model.params import KMH_PER_MPS, ModelParams, is_number
 from comc_sumo.model.trajectory import tracking_speed
 from comc_sumo.model.vehicles import HUMAN_TYPE_ID
@@ -35,16 +42,19 @@ from comc_sumo.site.geometry import Site
 
 # a fifo run's identity carries this: it moves whenever the controller's behaviour does, so
 # older fifo runs are simulated again
-FIFO_REVISION = 2  # 2: rear-end safety from entry on, FIFO after human drivers, slow entries
+FIFO_REVISION = 3  # 2: rear-end safety from entry on, FIFO after human drivers, slow entries;
+# 3: references delayed by the lag of the vehicle scheduled before
 MAIN, RAMP = "main", "ramp"
 SLOT_COLUMNS = (
     "id", "road", "human", "t_enter_s", "x_enter_m", "v_enter_mps", "v_merge_mps",
-    "t_free_s", "t_assigned_s", "t_actual_s", "slot_error_s", "merge_gap_s",
+    "t_free_s", "t_assigned_s", "t_revised_s", "t_actual_s", "slot_error_s",
+    "entry_slot_error_s", "merge_gap_s",
 )  # fmt: skip
 TRACE_COLUMNS = ("time_s", "id", "road", "x_m", "t_assigned_s")
 SLOT_TOLERANCE_S = 0.5  # a vehicle this close to its time is in its slot
 MIN_MERGE_GAP_S = 0.5  # a merge tighter than this is counted (CoMC's merge guard's bound)
 MERGE_LOOK_M = 200.0  # a merge's leader and follower are looked for this far
+LAG_HOPS = 3  # a vehicle not on the outer lane passes the look for a lag to the one before it
 
 
 @dataclass(frozen=True)
@@ -105,7 +115,11 @@ class Slot:
     v_merge_mps: float
     t_free_s: float
     t_assigned_s: float
-    reference: Reference | None  # what it is commanded to do; None: not commanded
+    reference: Reference  # what it is commanded to do, or (not commanded) expected to
+    commanded: bool
+    before: str | None = None  # the vehicle scheduled just before it, on either road
+    shift_s: float = 0.0  # its reference's delay now: the lag of the vehicle before it
+    t_revised_s: float = math.nan  # its assigned time plus the shift when it reached MP
     t_actual_s: float = math.nan
     last: tuple[float, float] | None = None  # (t, x) at its last step
     lc_mode_before: int | None = None
@@ -118,7 +132,9 @@ class Slot:
             "t_enter_s": self.t_enter_s, "x_enter_m": self.x_enter_m,
             "v_enter_mps": self.v_enter_mps, "v_merge_mps": self.v_merge_mps,
             "t_free_s": self.t_free_s, "t_assigned_s": self.t_assigned_s,
-            "t_actual_s": self.t_actual_s, "slot_error_s": self.t_actual_s - self.t_assigned_s,
+            "t_revised_s": self.t_revised_s, "t_actual_s": self.t_actual_s,
+            "slot_error_s": self.t_actual_s - self.t_revised_s,
+            "entry_slot_error_s": self.t_actual_s - self.t_assigned_s,
             "merge_gap_s": self.merge_gap_s,
         }  # fmt: skip
 
@@ -152,6 +168,8 @@ class FifoController:
         entry = site.section_at(self.zone_x)
         self.entry_lane = entry.lane_id(entry.outer_lane)
         self.slots: dict[str, Slot] = {}  # every vehicle that entered the zone, by id
+        self.last_scheduled: str | None = None
+        self.gone: set[str] = set()  # vehicles scheduled that have left the network
         self.controlled: dict[str, Slot] = {}  # those still commanded or watched
         self.out_of_bounds = 0  # assigned later than a bounded trajectory can wait
         self.rear_end_unkept = 0  # no time within the wait kept the distance behind its leader
@@ -186,13 +204,46 @@ class FifoController:
             if merged or x >= self.merge_end_x:
                 self.unmerged += slot.road == RAMP and not merged
                 self._release(slot)
-            elif slot.reference is not None:
+            elif slot.commanded:
+                slot.shift_s = self._lag_ahead(slot, t, states)
+                ref = Shifted(slot.reference, slot.shift_s) if slot.shift_s else slot.reference
                 v = tracking_speed(
-                    slot.reference, t, x, self.sim.step_length_s, self.s.tracking_tau_s,
-                    self.v_merge,
-                )  # fmt: skip
+                    ref, t, x, self.sim.step_length_s, self.s.tracking_tau_s, self.v_merge
+                )
                 self.sim.command_speed(veh, v)
         self._trace(t, states)
+
+    def _lag_ahead(self, slot: Slot, t: float, states: dict[str, VehicleState]) -> float:
+        """The lag of the nearest vehicle scheduled before this one that is on the outer lane
+        (0 if none is within LAG_HOPS, or it is past the merging zone and the look)."""
+        before = slot.before
+        for _ in range(LAG_HOPS):
+            if before is None:
+                return 0.0
+            lag = self._outer_lane_lag(self.slots[before], t, states)
+            if lag is not None:
+                return lag
+            before = self.slots[before].before
+        return 0.0
+
+    def _outer_lane_lag(
+        self, slot: Slot, t: float, states: dict[str, VehicleState]
+    ) -> float | None:
+        """How far (s) the vehicle trails its reference, its own shift included; None while it
+        is not on the outer lane (a ramp vehicle not merged yet, or gone or teleporting)."""
+        if slot.veh in self.gone:
+            return None
+        st = states.get(slot.veh) or self.sim.state(slot.veh)
+        if st is None:
+            if not self.sim.present(slot.veh):
+                self.gone.add(slot.veh)
+            return None
+        if slot.road == RAMP and not self._merged(st):
+            return None
+        x = self.site.mainline_x(st.edge, st.pos_m)
+        if x is None or x > self.merge_end_x + MERGE_LOOK_M:
+            return 0.0 if x is not None else None
+        return lag_s(slot.reference, t, x)
 
     def _admit(self, t: float) -> None:
         """Vehicles that entered the control zone since the last step, first in first out."""
@@ -214,12 +265,12 @@ class FifoController:
         self.left_alone += not human and not a.commanded
         self.out_of_bounds += not a.within_bounds
         self.rear_end_unkept += not a.rear_end_kept
-        ref = a.reference if a.commanded else None
         slot = Slot(veh, road, human, t, x, st.speed_mps, a.v_merge_mps, a.t_free_s,
-                    a.t_assigned_s, ref)  # fmt: skip
+                    a.t_assigned_s, a.reference, a.commanded, self.last_scheduled)  # fmt: skip
+        self.last_scheduled = veh
         self.slots[veh] = self.controlled[veh] = slot
         self.sim.watch(veh)
-        if ref is not None:
+        if a.commanded:
             self._take(slot)
 
     def _take(self, slot: Slot) -> None:
@@ -239,7 +290,7 @@ class FifoController:
         veh = slot.veh
         del self.controlled[veh]
         self.sim.unwatch(veh)
-        if slot.reference is None:
+        if not slot.commanded:
             return
         self.sim.release_speed(veh)
         if slot.lc_mode_before is not None:
@@ -277,6 +328,7 @@ class FifoController:
                 slot.t_actual_s = t0 + (t - t0) * (mp - x0) / (x - x0)
             else:
                 slot.t_actual_s = t
+            slot.t_revised_s = slot.t_assigned_s + slot.shift_s
         slot.last = (t, x)
 
     def _trace(self, t: float, states: dict[str, VehicleState]) -> None:
@@ -309,18 +361,20 @@ class FifoController:
         }
 
     def summary(self) -> dict:
-        commanded = [slot for slot in self.slots.values() if slot.reference is not None]
-        errors = [abs(slot.t_actual_s - slot.t_assigned_s) for slot in commanded]
-        errors = [e for e in errors if not math.isnan(e)]
+        arrived = [s for s in self.slots.values() if s.commanded and not math.isnan(s.t_actual_s)]
+        errors = [abs(s.t_actual_s - s.t_revised_s) for s in arrived]
+        entry_errors = [abs(s.t_actual_s - s.t_assigned_s) for s in arrived]
+        revisions = [s.t_revised_s - s.t_assigned_s for s in arrived]
         merges = [s.merge_gap_s for s in self.slots.values() if not math.isnan(s.merge_gap_s)]
         return {
-            "fifo_vehicles": len(commanded),
+            "fifo_vehicles": sum(slot.commanded for slot in self.slots.values()),
             "fifo_humans": sum(slot.human for slot in self.slots.values()),
-            "fifo_arrived": len(errors),
-            "fifo_in_slot_share": (
-                sum(e <= SLOT_TOLERANCE_S for e in errors) / len(errors) if errors else math.nan
-            ),
+            "fifo_arrived": len(arrived),
+            "fifo_in_slot_share": _share_within(errors),
             "fifo_slot_error_max_s": max(errors, default=math.nan),
+            "fifo_in_entry_slot_share": _share_within(entry_errors),
+            "fifo_revised_share": _share_within(revisions, above=True),
+            "fifo_revision_max_s": max(revisions, default=math.nan),
             "fifo_out_of_bounds": self.out_of_bounds,
             "fifo_unmerged": self.unmerged,
             "fifo_left_alone": self.left_alone,
@@ -331,3 +385,11 @@ class FifoController:
             "fifo_control_zone_m": self.s.control_zone_m,
             "fifo_merging_zone_m": self.s.merging_zone_m,
         }
+
+
+def _share_within(values: list[float], above: bool = False) -> float:
+    """The share of values within SLOT_TOLERANCE_S (``above``: beyond it); NaN for none."""
+    if not values:
+        return math.nan
+    within = sum(v <= SLOT_TOLERANCE_S for v in values)
+    return (len(values) - within if above else within) / len(values)

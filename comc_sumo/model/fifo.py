@@ -189,6 +189,30 @@ class Reference(Protocol):
     def v(self, t_s: float) -> float: ...
 
 
+LAG_SPEED_FLOOR_MPS = 1.0  # a lag is read at no less than this reference speed
+
+
+def lag_s(ref: Reference, t_s: float, x_m: float) -> float:
+    """How many seconds a vehicle at ``x_m`` is behind its reference at ``t_s``: the distance
+    it trails by over the reference's speed; 0 when it is ahead or on it."""
+    return max(0.0, (ref.x(t_s) - x_m) / max(ref.v(t_s), LAG_SPEED_FLOOR_MPS))
+
+
+@dataclass(frozen=True)
+class Shifted:
+    """A reference delayed by ``shift_s``: the same trajectory, ``shift_s`` later, so that it
+    reaches MP at the assigned time plus the shift (the revised time)."""
+
+    ref: Reference
+    shift_s: float
+
+    def x(self, t_s: float) -> float:
+        return self.ref.x(t_s - self.shift_s)
+
+    def v(self, t_s: float) -> float:
+        return self.ref.v(t_s - self.shift_s)
+
+
 @dataclass(frozen=True)
 class Assignment:
     """What the schedule gives a vehicle entering the control zone."""

@@ -173,9 +173,11 @@ def study_table(runs: pd.DataFrame) -> pd.DataFrame:
         table["expected_cycles_per_run"] = g["expected_cycles"].mean()
     if "fifo_vehicles" in runs:  # FIFO merging: within 0.5 s of their time, and the merges
         arrived = g["fifo_arrived"].sum()
-        table["fifo_in_slot_share"] = (runs["fifo_in_slot_share"] * runs["fifo_arrived"]).groupby(
-            [runs["scenario"], runs["case"]]
-        ).sum() / arrived.where(arrived > 0)
+        for share in ("fifo_in_slot_share", "fifo_in_entry_slot_share"):
+            if share in runs:  # weighted by the vehicles that arrived
+                table[share] = (runs[share] * runs["fifo_arrived"]).groupby(
+                    [runs["scenario"], runs["case"]]
+                ).sum() / arrived.where(arrived > 0)
         if "fifo_tightest_merge_s" in runs:
             table["fifo_tightest_merge_s"] = g["fifo_tightest_merge_s"].min()
     table.insert(0, "invalid_runs", g.size() - gv.size().reindex(g.size().index).fillna(0))
@@ -266,6 +268,7 @@ def safety_markdown(table: pd.DataFrame) -> str:
         ("cycles_per_run", "cycles / run", "{:.1f}"),
         ("expected_cycles_per_run", "lambda T / n", "{:.1f}"),
         ("fifo_in_slot_share", "FIFO: within 0.5 s of their time", "{:.2%}"),
+        ("fifo_in_entry_slot_share", "FIFO: ... of the time given at entry", "{:.2%}"),
         ("fifo_tightest_merge_s", "FIFO: tightest merge [s]", "{:.2f}"),
     ]
     cols = [c for c in cols if c[0] in table]

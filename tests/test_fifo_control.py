@@ -1,0 +1,94 @@
+"""The FIFO controller's decisions on hand-made states, with a fake simulator (no SUMO): the
+revision that delays a vehicle's reference by the lag of the vehicle scheduled before it."""
+
+import math
+
+import pytest
+
+from comc_sumo.control.fifo import FifoController, FifoSettings
+from comc_sumo.model.fifo import Shifted, lag_s
+from comc_sumo.site.geometry import STUDY
+from comc_sumo.study.scenario import load_scenario
+from tests.fakes import FakeSimulator
+
+PARAMS = load_scenario("2C").params
+
+
+def _controller(t: float = 100.0) -> tuple[FakeSimulator, FifoController]:
+    sim = FakeSimulator(t)
+    return sim, FifoController(sim, STUDY, PARAMS, FifoSettings())
+
+
+def _speed_commanded(sim: FakeSimulator, veh: str) -> float:
+    return [row[2] for row in sim.commands if row[:2] == ("speed", veh)][-1]
+
+
+def _admit_two(sim: FakeSimulator, ctl: FifoController) -> None:
+    """``a`` and, one headway behind it, ``b`` enter the control zone on the outer lane."""
+    v = PARAMS.v_o_mps
+    sim.put_mainline("a", ctl.zone_x + 60.0, v)
+    sim.put_mainline("b", ctl.zone_x + 60.0 - v * ctl.headway_s, v)
+    ctl.step()
+
+
+def test_a_vehicle_s_reference_is_delayed_by_the_lag_of_the_one_scheduled_before_it():
+    sim, ctl = _controller()
+    _admit_two(sim, ctl)
+    a, b = ctl.slots["a"], ctl.slots["b"]
+    assert b.before == "a" and a.before is None
+    sim.time_s = t = 110.0
+    sim.put_mainline("a", a.reference.x(t) - 20.0, 20.0)  # the lane ahead holds it back
+    sim.put_mainline("b", b.reference.x(t), b.reference.v(t))  # on its reference
+    ctl.step()
+    assert b.shift_s == pytest.approx(20.0 / a.reference.v(t))
+    assert b.shift_s == pytest.approx(lag_s(a.reference, t, a.reference.x(t) - 20.0))
+    assert _speed_commanded(sim, "b") < b.reference.v(t) - 5.0  # it drops back behind ``a``
+    assert a.shift_s == 0.0  # nobody before ``a``
+
+
+def test_a_ramp_vehicle_not_yet_merged_passes_the_look_to_the_one_before_it():
+    sim, ctl = _controller()
+    v = PARAMS.v_o_mps
+    sim.put_mainline("a", ctl.zone_x + 20.0, v)
+    ctl.step()
+    sim.put_ramp("r", STUDY.ramp_m - 300.0, 16.0)  # on the ramp: says nothing of the gap
+    ctl.step()
+    sim.put_mainline("b", ctl.zone_x + 1.0, v)
+    ctl.step()
+    assert ctl.slots["b"].before == "r" and ctl.slots["r"].before == "a"
+    sim.time_s = t = 104.0
+    a = ctl.slots["a"]
+    sim.put_mainline("a", a.reference.x(t) - 10.0, 25.0)
+    ctl.step()
+    assert ctl.slots["b"].shift_s == pytest.approx(lag_s(a.reference, t, a.reference.x(t) - 10))
+    assert ctl.slots["r"].shift_s == ctl.slots["b"].shift_s  # it too waits for ``a``
+
+
+def test_the_revised_time_is_what_the_slot_error_is_measured_against():
+    sim, ctl = _controller()
+    _admit_two(sim, ctl)
+    b = ctl.slots["b"]
+    b.shift_s = 1.5  # as the last step left it
+    t_cross = b.t_assigned_s + 1.6
+    sim.time_s = t_cross
+    del sim.vehicles["a"]  # it has left, unmeasured
+    sim.put_mainline("b", STUDY.mp_x + 0.01, 30.0)
+    ctl.step()
+    row = b.row()
+    assert row["t_revised_s"] == pytest.approx(b.t_assigned_s + 1.5)
+    assert row["slot_error_s"] == pytest.approx(0.1, abs=0.01)
+    assert row["entry_slot_error_s"] == pytest.approx(1.6, abs=0.01)
+    summary = ctl.summary()
+    assert summary["fifo_in_slot_share"] == 1.0 and summary["fifo_in_entry_slot_share"] == 0.0
+    assert summary["fifo_revised_share"] == 1.0
+    assert summary["fifo_revision_max_s"] == pytest.approx(1.5)
+
+
+def test_a_shifted_reference_is_the_same_trajectory_later():
+    sim, ctl = _controller()
+    _admit_two(sim, ctl)
+    ref = ctl.slots["a"].reference
+    late = Shifted(ref, 2.0)
+    assert late.x(112.0) == ref.x(110.0) and late.v(112.0) == ref.v(110.0)
+    assert lag_s(ref, 110.0, ref.x(110.0) + 5.0) == 0.0  # ahead of it: no lag
+    assert math.isclose(lag_s(ref, 110.0, ref.x(110.0)), 0.0)
