@@ -40,8 +40,8 @@ def test_a_vehicle_s_reference_is_delayed_by_the_lag_of_the_one_scheduled_before
     sim.put_mainline("a", a.reference.x(t) - 20.0, 20.0)  # the lane ahead holds it back
     sim.put_mainline("b", b.reference.x(t), b.reference.v(t))  # on its reference
     ctl.step()
-    assert b.shift_s == pytest.approx(20.0 / a.reference.v(t))
-    assert b.shift_s == pytest.approx(lag_s(a.reference, t, a.reference.x(t) - 20.0))
+    assert b.slack_s < 1e-3  # scheduled one headway after ``a``: no room
+    assert b.shift_s == pytest.approx(20.0 / a.reference.v(t) - b.slack_s)
     assert _speed_commanded(sim, "b") < b.reference.v(t) - 5.0  # it drops back behind ``a``
     assert a.shift_s == 0.0  # nobody before ``a``
 
@@ -60,8 +60,29 @@ def test_a_ramp_vehicle_not_yet_merged_passes_the_look_to_the_one_before_it():
     a = ctl.slots["a"]
     sim.put_mainline("a", a.reference.x(t) - 10.0, 25.0)
     ctl.step()
-    assert ctl.slots["b"].shift_s == pytest.approx(lag_s(a.reference, t, a.reference.x(t) - 10))
-    assert ctl.slots["r"].shift_s == ctl.slots["b"].shift_s  # it too waits for ``a``
+    lag = lag_s(a.reference, t, a.reference.x(t) - 10)
+    r, b = ctl.slots["r"], ctl.slots["b"]
+    assert r.shift_s == pytest.approx(max(0.0, lag - r.slack_s))  # it too waits for ``a``
+    assert b.shift_s == pytest.approx(max(0.0, lag - r.slack_s - b.slack_s))  # room kept for r
+
+
+def test_a_lag_the_schedule_left_room_for_does_not_delay_the_next_vehicle():
+    sim, ctl = _controller()
+    v = PARAMS.v_o_mps
+    sim.put_mainline("a", ctl.zone_x + 1.0, v)
+    ctl.step()
+    a = ctl.slots["a"]
+    sim.time_s = t = 100.0 + 3 * ctl.headway_s  # ``b`` enters three headways after ``a``
+    sim.put_mainline("a", a.reference.x(t), v)
+    sim.put_mainline("b", ctl.zone_x + 1.0, v)
+    ctl.step()
+    b = ctl.slots["b"]
+    assert b.slack_s == pytest.approx(2 * ctl.headway_s, abs=0.05)
+    sim.time_s = t = t + 2.0
+    sim.put_mainline("a", a.reference.x(t) - v * ctl.headway_s, v)  # one headway late
+    sim.put_mainline("b", b.reference.x(t), v)
+    ctl.step()
+    assert b.shift_s == 0.0
 
 
 def test_the_revised_time_is_what_the_slot_error_is_measured_against():

@@ -118,7 +118,8 @@ class Slot:
     reference: Reference  # what it is commanded to do, or (not commanded) expected to
     commanded: bool
     before: str | None = None  # the vehicle scheduled just before it, on either road
-    shift_s: float = 0.0  # its reference's delay now: the lag of the vehicle before it
+    slack_s: float = 0.0  # how much later than one separation after ``before`` its time is
+    shift_s: float = 0.0  # its reference's delay now: the lag ahead beyond its slack
     t_revised_s: float = math.nan  # its assigned time plus the shift when it reached MP
     t_actual_s: float = math.nan
     last: tuple[float, float] | None = None  # (t, x) at its last step
@@ -214,15 +215,18 @@ class FifoController:
         self._trace(t, states)
 
     def _lag_ahead(self, slot: Slot, t: float, states: dict[str, VehicleState]) -> float:
-        """The lag of the nearest vehicle scheduled before this one that is on the outer lane
-        (0 if none is within LAG_HOPS, or it is past the merging zone and the look)."""
-        before = slot.before
+        """How much later than its time the vehicle must be: the lag of the nearest vehicle
+        scheduled before it that is on the outer lane, less the slack the schedule left
+        between them (0 if none is within LAG_HOPS, or it is past the merging zone and the
+        look). A vehicle passed over (a ramp vehicle not merged yet) keeps its separation."""
+        before, slack = slot.before, slot.slack_s
         for _ in range(LAG_HOPS):
             if before is None:
                 return 0.0
             lag = self._outer_lane_lag(self.slots[before], t, states)
             if lag is not None:
-                return lag
+                return max(0.0, lag - slack)
+            slack += self.slots[before].slack_s
             before = self.slots[before].before
         return 0.0
 
@@ -267,6 +271,10 @@ class FifoController:
         self.rear_end_unkept += not a.rear_end_kept
         slot = Slot(veh, road, human, t, x, st.speed_mps, a.v_merge_mps, a.t_free_s,
                     a.t_assigned_s, a.reference, a.commanded, self.last_scheduled)  # fmt: skip
+        if slot.before is not None:
+            before = self.slots[slot.before]
+            separation = self.schedule.separation_s(before.road, road)
+            slot.slack_s = max(0.0, a.t_assigned_s - before.t_assigned_s - separation)
         self.last_scheduled = veh
         self.slots[veh] = self.controlled[veh] = slot
         self.sim.watch(veh)

@@ -264,6 +264,10 @@ class Schedule:
             self.latest = (road, a.t_assigned_s)
         return a
 
+    def separation_s(self, road_before: str, road: str) -> float:
+        """The time the schedule keeps between two vehicles' times at MP."""
+        return self.h_same if road_before == road else self.h_cross
+
     def _human(self, road: str, t: float, x: float, v0: float, ahead) -> Assignment:
         """Its own speed, and no earlier than one headway behind the vehicle ahead."""
         dist = self.mp_x - x
@@ -283,7 +287,7 @@ class Schedule:
             alone = self._human(road, t, x, v0, ahead)
             return Assignment(alone.t_free_s, alone.t_assigned_s, v0, alone.reference, False)
         previous = self.latest
-        h = self.h_same if previous and previous[0] == road else self.h_cross
+        h = self.separation_s(previous[0], road) if previous else self.h_same
         t_m = scheduled_time(t_free, previous and previous[1], h)
         ref = optimal_cubic(t, x, v0, t_m, self.mp_x, v_m)
         kept = True
