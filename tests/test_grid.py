@@ -56,3 +56,22 @@ def test_bad_grid_input_is_one_line_and_exit_2(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("python -m comc_sumo.grid: error:"), err
     assert not (tmp_path / "g").exists()
+
+
+def test_a_cell_without_a_plan_still_runs_its_base_and_the_other_cases(tmp_path, monkeypatch):
+    seen = []
+
+    class Nothing:
+        summaries, failed = [], []
+
+    def fake_batch(specs, out, workers):
+        seen.extend((s.scenario.name, s.case.label) for s in specs)
+        return Nothing()
+
+    monkeypatch.setattr(grid_cli, "run_batch", fake_batch)
+    argv = ["--q-m", "2200", "--q-r", "500,600", "--cases", "comc,fifo", "--seeds", "1"]
+    assert grid_cli.main([*argv, "--out", str(tmp_path / "g")]) == grid_cli.EXIT_RUNS_FAILED
+    assert sorted(seen) == sorted(
+        [("grid-qm2200-qr500", c) for c in ("base", "comc", "fifo")]
+        + [("grid-qm2200-qr600", c) for c in ("base", "fifo")]  # no CoMC plan there
+    )

@@ -1,11 +1,12 @@
-"""``python -m comc_sumo.grid``: base and CoMC strategies over a grid of demands, and the map
+"""``python -m comc_sumo.grid``: the base and other cases over a grid of demands, and the map
 of the change.
 
 ``python -m comc_sumo.grid --q-m 1600:2300:100 --q-r 200:600:200 --controller paper,where-pays
---seeds 2 --duration 3600 --out runs/grid`` runs, for every demand cell with a feasible plan,
-the base case and each strategy on the same arrivals (one batch, folders reused like any
-batch), then writes ``grid.csv`` (all-vehicle delay per cell and case, change against base)
-and ``grid.png`` (one map per strategy, the study's six demands marked).
+--seeds 2 --duration 3600 --out runs/grid`` runs, for every demand cell, the base case and each
+case on the same arrivals (CoMC's strategies only where the cell has a feasible plan; one
+batch, folders reused like any batch), then writes ``grid.csv`` (all-vehicle delay per cell
+and case, change against base) and ``grid.png`` (one map per case, the study's six demands
+marked).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from comc_sumo.report.plots import plot_demand_grid
 from comc_sumo.study import folders
 from comc_sumo.study.batch import exclusive, run_batch
 from comc_sumo.study.cases import BASE, Case, CaseKind, case_kind_named, strategies_named
-from comc_sumo.study.grid import feasible_cells, study_demands
+from comc_sumo.study.grid import grid_cells, study_demands
 from comc_sumo.study.spec import MAX_SEEDS, RunSpec
 
 PROG = "python -m comc_sumo.grid"
@@ -69,7 +70,7 @@ def build_parser() -> OneLineParser:
     names = ",".join(STRATEGIES)
     p = OneLineParser(
         prog=PROG,
-        description="Base and CoMC strategies over a grid of demands: where CoMC pays.",
+        description="The base and other cases over a grid of demands: where each pays.",
     )
     p.add_argument("--q-m", default="1600:2300:100", help="upstream flows, veh/h/lane")
     p.add_argument("--q-r", default="200:600:200", help="ramp flows, veh/h")
@@ -108,14 +109,7 @@ def _main(argv: Sequence[str] | None) -> int:
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
     check_durations(args)
     driver = DRIVERS[args.driver]
-    cells, skipped = feasible_cells(q_ms, q_rs, args.duration, driver)
-    if not cells:
-        raise UsageError(
-            f"none of the {len(skipped)} cells has a feasible CoMC plan ({skipped[0][2]}): "
-            "lower --q-m or --q-r"
-        )
-    for q_m, q_r, why in skipped:
-        print(f"skipped q_m {q_m:g}, q_r {q_r:g}: {why}", file=sys.stderr)
+    cells, no_plan = grid_cells(q_ms, q_rs, args.duration, driver)
     cases = [BASE]
     for kind in dict.fromkeys(map(case_kind_named, filter(None, args.cases.split(",")))):
         if kind is CaseKind.COMC:
@@ -124,10 +118,23 @@ def _main(argv: Sequence[str] | None) -> int:
             cases.append(Case(kind))
     if len(cases) == 1:
         raise UsageError(f"--cases {args.cases!r}: give a case beside the base, e.g. comc,fifo")
+    only_comc = all(c.kind in (CaseKind.BASE, CaseKind.COMC) for c in cases)
+    if only_comc and len(no_plan) == len(cells):
+        raise UsageError(
+            f"none of the {len(cells)} cells has a feasible CoMC plan "
+            f"({next(iter(no_plan.values()))}): lower --q-m or --q-r, or add --cases fifo,alinea"
+        )
+    for name, why in no_plan.items():
+        print(f"{name}: CoMC skipped, {why}; the other cases run", file=sys.stderr)
+
+    def runs_in(cell, case: Case) -> bool:
+        return case.kind is not CaseKind.COMC or cell.name not in no_plan
+
     specs = [
         RunSpec(s, c, k, args.duration, lanechange_duration_s=args.lanechange_duration)
         for s in cells
         for c in cases
+        if runs_in(s, c)
         for k in range(1, args.seeds + 1)
     ]
     with exclusive(args.out):
@@ -142,7 +149,7 @@ def _main(argv: Sequence[str] | None) -> int:
         title = (
             f"{args.seeds} seed(s) x {args.duration:g} s, driver {driver.name}"
             + (f", lane changes {lc:g} s" if specs[0].lateral_resolution_m is None else "")
-            + f", {len(cells)} feasible cells"
+            + f", CoMC planned in {len(cells) - len(no_plan)} of {len(cells)} cells"
         )
         plot_demand_grid(table, study_demands(), BASE.label, title, args.out / GRID_FIGURE)
     print(f"wrote {args.out / GRID_FILE} and {args.out / GRID_FIGURE}")

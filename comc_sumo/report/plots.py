@@ -324,29 +324,40 @@ def plot_demand_grid(
     title: str,
     path: Path,
 ) -> Path:
-    """One map per CoMC case of the demand grid: change of all-vehicle delay against base (%),
-    with named demands (the study's six) marked. ``table`` is ``grid.grid_table``'s."""
+    """The demand grid: the base's all-vehicle delay (s), so that its breakdown shows, and one
+    map per other case of the change against base (%), with named demands (the study's six)
+    marked. ``table`` is ``grid.grid_table``'s."""
     import numpy as np
-    from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.colors import LogNorm, TwoSlopeNorm
 
-    cases = [c for c in table["case"].unique() if c != base_case]
+    cases = [base_case, *(c for c in table["case"].unique() if c != base_case)]
     q_ms = sorted(table["q_m_vph_per_lane"].unique())
     q_rs = sorted(table["q_r_vph"].unique())
     fig, axes = _figure(
-        1, max(1, len(cases)), squeeze=False, figsize=(4.2 * max(1, len(cases)), 3.8),
-        layout="constrained",
-    )  # fmt: skip
-    norm = TwoSlopeNorm(vmin=-100.0, vcenter=0.0, vmax=100.0)
-    im = None
-    for ax, case in zip(axes[0], cases, strict=False):
+        1, len(cases), squeeze=False, figsize=(4.2 * len(cases), 3.8), layout="constrained"
+    )
+    change = TwoSlopeNorm(vmin=-100.0, vcenter=0.0, vmax=100.0)
+    delays = table.loc[table["case"] == base_case, "all_delay_s"].clip(lower=0.1)
+    delay = LogNorm(vmin=0.5, vmax=max(10.0, float(delays.max()) if len(delays) else 10.0))
+    for ax, case in zip(axes[0], cases, strict=True):
+        is_base = case == base_case
+        column, fmt = ("all_delay_s", "{:.1f}") if is_base else ("change_pct", "{:+.0f}")
         cell = table[table["case"] == case].set_index(["q_r_vph", "q_m_vph_per_lane"])
         z = np.full((len(q_rs), len(q_ms)), np.nan)
         for i, q_r in enumerate(q_rs):
             for j, q_m in enumerate(q_ms):
                 if (q_r, q_m) in cell.index:
-                    z[i, j] = cell.loc[(q_r, q_m), "change_pct"]
-                    ax.text(j, i - 0.15, f"{z[i, j]:+.0f}", ha="center", va="center", fontsize=7)
-        im = ax.imshow(z, origin="lower", cmap="RdBu_r", norm=norm, aspect="auto")
+                    z[i, j] = cell.loc[(q_r, q_m), column]
+                    ax.text(j, i - 0.15, fmt.format(z[i, j]), ha="center", va="center",
+                            fontsize=7)  # fmt: skip
+        im = ax.imshow(
+            np.clip(z, 0.1, None) if is_base else z,
+            origin="lower",
+            cmap="viridis" if is_base else "RdBu_r",
+            norm=delay if is_base else change,
+            aspect="auto",
+        )
+        fig.colorbar(im, ax=ax, shrink=0.8)
         for name, (q_m, q_r) in marks.items():
             if q_m in q_ms and q_r in q_rs:
                 ax.text(q_ms.index(q_m), q_rs.index(q_r) + 0.25, name, ha="center",
@@ -355,9 +366,8 @@ def plot_demand_grid(
         ax.set_yticks(range(len(q_rs)), [f"{v:g}" for v in q_rs], fontsize=7)
         ax.set_xlabel("q_m [veh/h/lane]")
         ax.set_ylabel("q_r [veh/h]")
-        ax.set_title(f"{case}: all-vehicle delay vs base [%]", fontsize=9)
-    if im is not None:
-        fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8)
+        what = "all-vehicle delay [s]" if is_base else "all-vehicle delay vs base [%]"
+        ax.set_title(f"{case}: {what}", fontsize=9)
     fig.suptitle(title, fontsize=9)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)

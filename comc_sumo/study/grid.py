@@ -1,8 +1,8 @@
 """Where CoMC pays: a grid of demands, each cell a scenario of the study's site.
 
-A cell has a feasible CoMC plan or is skipped with the reason; the grid command
-(``python -m comc_sumo.grid``) runs base and each strategy on the same arrivals in every
-feasible cell, and ``report.grid`` makes the map of the change.
+The grid command (``python -m comc_sumo.grid``) runs base and each case on the same arrivals
+in every cell; CoMC only where it has a feasible plan (elsewhere it is skipped with the
+reason), and ``report.grid`` makes the map of the change.
 """
 
 from __future__ import annotations
@@ -33,6 +33,26 @@ def cell_scenario(
     )
 
 
+def grid_cells(
+    q_ms: Sequence[float],
+    q_rs: Sequence[float],
+    duration_s: float,
+    driver: DriverModel = DEFAULT_DRIVER,
+) -> tuple[list[Scenario], dict[str, str]]:
+    """Every cell, and for those without a CoMC plan the site can run, why (by cell name):
+    their base and non-CoMC cases still run, so that the grid reaches the base's breakdown."""
+    cells, no_plan = [], {}
+    for q_m in q_ms:
+        for q_r in q_rs:
+            s = cell_scenario(q_m, q_r, duration_s, driver)
+            try:
+                comc_plan(s)
+            except ComcError as exc:
+                no_plan[s.name] = str(exc)
+            cells.append(s)
+    return cells, no_plan
+
+
 def feasible_cells(
     q_ms: Sequence[float],
     q_rs: Sequence[float],
@@ -40,17 +60,9 @@ def feasible_cells(
     driver: DriverModel = DEFAULT_DRIVER,
 ) -> tuple[list[Scenario], list[tuple[float, float, str]]]:
     """The cells with a CoMC plan the site can run, and the others with the reason."""
-    cells, skipped = [], []
-    for q_m in q_ms:
-        for q_r in q_rs:
-            s = cell_scenario(q_m, q_r, duration_s, driver)
-            try:
-                comc_plan(s)
-            except ComcError as exc:
-                skipped.append((q_m, q_r, str(exc)))
-                continue
-            cells.append(s)
-    return cells, skipped
+    cells, no_plan = grid_cells(q_ms, q_rs, duration_s, driver)
+    skipped = [(c.q_m_vph_per_lane, c.q_r_vph, no_plan[c.name]) for c in cells if c.name in no_plan]
+    return [c for c in cells if c.name not in no_plan], skipped
 
 
 def study_demands() -> dict[str, tuple[float, float]]:
