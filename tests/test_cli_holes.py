@@ -13,7 +13,7 @@ from comc_sumo.cli.site import main as site_main
 from comc_sumo.errors import ComcError, ScenarioError
 from comc_sumo.study.batch import BatchResult
 from comc_sumo.study.cases import BASE
-from comc_sumo.study.grid import feasible_cells
+from comc_sumo.study.grid import grid_cells
 from comc_sumo.study.scenario import load_scenario
 from comc_sumo.study.spec import MAX_SEED, RunSpec
 
@@ -33,8 +33,8 @@ def test_a_plan_longer_than_the_study_site_s_upstream_is_refused(tmp_path, capsy
     f.write_text(DEMAND.format(q_m=2000, q_r=30))  # d = 3287 m on the 2000-m upstream
     assert run_cli.main(["--scenario", str(f), "--seed-list", "1", "--out", str(tmp_path)]) == 2
     one_line(capsys, "shorter than the plan's d = 3287 m")
-    cells, skipped = feasible_cells([2000.0], [30.0], 600.0)
-    assert not cells and "3287" in skipped[0][2]  # the grid skips the cell, saying why
+    cells, no_plan = grid_cells([2000.0], [30.0], 600.0)
+    assert "3287" in no_plan[cells[0].name]  # the grid runs no CoMC there, saying why
 
 
 def test_seeds_beyond_sumo_s_range_are_refused(tmp_path, capsys):

@@ -7,6 +7,7 @@ import pytest
 
 from comc_sumo.control.fifo import FifoController, FifoSettings
 from comc_sumo.model.fifo import Shifted, lag_s
+from comc_sumo.model.vehicles import HUMAN_TYPE_ID
 from comc_sumo.site.geometry import STUDY
 from comc_sumo.study.scenario import load_scenario
 from tests.fakes import FakeSimulator
@@ -113,3 +114,48 @@ def test_a_shifted_reference_is_the_same_trajectory_later():
     assert late.x(112.0) == ref.x(110.0) and late.v(112.0) == ref.v(110.0)
     assert lag_s(ref, 110.0, ref.x(110.0) + 5.0) == 0.0  # ahead of it: no lag
     assert math.isclose(lag_s(ref, 110.0, ref.x(110.0)), 0.0)
+
+
+def test_the_vehicle_before_is_the_one_with_the_latest_time_not_the_last_to_enter():
+    sim, ctl = _controller()
+    v = PARAMS.v_o_mps
+    sim.put_mainline("a", ctl.zone_x + 1.0, v)
+    ctl.step()
+    sim.time_s = 100.5
+    sim.put_mainline("a", ctl.slots["a"].reference.x(100.5), v)
+    sim.put_ramp("h", STUDY.ramp_m - 100.0, 16.0, vtype=HUMAN_TYPE_ID)  # predicted early
+    ctl.step()
+    sim.time_s = 101.0
+    sim.put_mainline("b", ctl.zone_x + 1.0, v)
+    ctl.step()
+    a, h, b = ctl.slots["a"], ctl.slots["h"], ctl.slots["b"]
+    assert h.t_assigned_s < a.t_assigned_s  # the human's time is not the latest
+    assert b.before == "a" and b.slack_s < 0.05  # spaced from ``a``, with no room
+    sim.time_s = t = 104.0
+    sim.put_mainline("a", a.reference.x(t) - v, v)  # one second late
+    sim.put_mainline("b", b.reference.x(t), v)
+    ctl.step()
+    assert b.shift_s == pytest.approx(1.0 - b.slack_s, abs=0.05)
+
+
+def test_who_counts_as_on_the_outer_lane():
+    sim, ctl = _controller()
+    _admit_two(sim, ctl)
+    a = ctl.slots["a"]
+    t = sim.time_s
+    past = STUDY.merge_end_x + 5.0  # merged, and past the acceleration lane's end
+    sim.put_mainline("a", past, 30.0)
+    assert ctl._outer_lane_lag(a, t, {}) == pytest.approx(lag_s(a.reference, t, past))
+    sim.put_mainline("a", past, 30.0, lane="inner")
+    assert ctl._outer_lane_lag(a, t, {}) is None  # on the inner lane: holds nobody back
+    del sim.vehicles["a"]
+    assert ctl._outer_lane_lag(a, t, {}) == 0.0  # gone: far ahead
+
+
+def test_a_reference_delayed_past_its_start_holds_the_entry_speed():
+    sim, ctl = _controller()
+    _admit_two(sim, ctl)
+    ref = ctl.slots["a"].reference
+    late = Shifted(ref, 5.0)
+    assert late.v(100.0) == ref.v0_mps
+    assert late.x(100.0) == pytest.approx(ref.x0_m - 5.0 * ref.v0_mps)

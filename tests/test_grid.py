@@ -17,10 +17,12 @@ def test_flow_values_ranges_and_lists():
             grid_cli.flow_values(bad, "--q-m")
 
 
-def test_cells_without_a_plan_are_skipped_with_the_reason():
-    cells, skipped = grid.feasible_cells([2200.0], [500.0, 600.0], 3600.0)
-    assert [c.name for c in cells] == ["grid-qm2200-qr500"]
-    assert skipped[0][:2] == (2200.0, 600.0) and "no feasible CoMC plan" in skipped[0][2]
+def test_cells_without_a_plan_are_named_with_the_reason():
+    cells, no_plan = grid.grid_cells([2200.0], [500.0, 600.0], 3600.0)
+    assert [c.name for c in cells] == ["grid-qm2200-qr500", "grid-qm2200-qr600"]
+    assert list(no_plan) == ["grid-qm2200-qr600"]
+    assert "no feasible CoMC plan" in no_plan["grid-qm2200-qr600"]
+    assert grid.grid_cells([2200.0], [600.0], 3600.0, plan_comc=False)[1] == {}
 
 
 def _run(q_m, q_r, case, seed, delay, valid=True):

@@ -109,7 +109,6 @@ def _main(argv: Sequence[str] | None) -> int:
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
     check_durations(args)
     driver = DRIVERS[args.driver]
-    cells, no_plan = grid_cells(q_ms, q_rs, args.duration, driver)
     cases = [BASE]
     for kind in dict.fromkeys(map(case_kind_named, filter(None, args.cases.split(",")))):
         if kind is CaseKind.COMC:
@@ -118,6 +117,8 @@ def _main(argv: Sequence[str] | None) -> int:
             cases.append(Case(kind))
     if len(cases) == 1:
         raise UsageError(f"--cases {args.cases!r}: give a case beside the base, e.g. comc,fifo")
+    wants_comc = any(c.kind is CaseKind.COMC for c in cases)
+    cells, no_plan = grid_cells(q_ms, q_rs, args.duration, driver, plan_comc=wants_comc)
     only_comc = all(c.kind in (CaseKind.BASE, CaseKind.COMC) for c in cases)
     if only_comc and len(no_plan) == len(cells):
         raise UsageError(
@@ -149,7 +150,11 @@ def _main(argv: Sequence[str] | None) -> int:
         title = (
             f"{args.seeds} seed(s) x {args.duration:g} s, driver {driver.name}"
             + (f", lane changes {lc:g} s" if specs[0].lateral_resolution_m is None else "")
-            + f", CoMC planned in {len(cells) - len(no_plan)} of {len(cells)} cells"
+            + (
+                f", CoMC planned in {len(cells) - len(no_plan)} of {len(cells)} cells"
+                if wants_comc
+                else ""
+            )
         )
         plot_demand_grid(table, study_demands(), BASE.label, title, args.out / GRID_FIGURE)
     print(f"wrote {args.out / GRID_FILE} and {args.out / GRID_FIGURE}")

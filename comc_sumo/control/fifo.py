@@ -42,8 +42,9 @@ from comc_sumo.site.geometry import Site
 
 # a fifo run's identity carries this: it moves whenever the controller's behaviour does, so
 # older fifo runs are simulated again
-FIFO_REVISION = 3  # 2: rear-end safety from entry on, FIFO after human drivers, slow entries;
-# 3: references delayed by the lag of the vehicle scheduled before
+FIFO_REVISION = 4  # 2: rear-end safety from entry on, FIFO after human drivers, slow entries;
+# 3: references delayed by the lag of the vehicle scheduled before; 4: less the slack the
+# schedule left behind it, the vehicle before being the one with the latest time
 MAIN, RAMP = "main", "ramp"
 SLOT_COLUMNS = (
     "id", "road", "human", "t_enter_s", "x_enter_m", "v_enter_mps", "v_merge_mps",
@@ -54,7 +55,10 @@ TRACE_COLUMNS = ("time_s", "id", "road", "x_m", "t_assigned_s")
 SLOT_TOLERANCE_S = 0.5  # a vehicle this close to its time is in its slot
 MIN_MERGE_GAP_S = 0.5  # a merge tighter than this is counted (CoMC's merge guard's bound)
 MERGE_LOOK_M = 200.0  # a merge's leader and follower are looked for this far
-LAG_HOPS = 3  # a vehicle not on the outer lane passes the look for a lag to the one before it
+LAG_LOOK_M = 200.0  # this far past the merging zone's end a vehicle holds nobody back
+# a vehicle not on the outer lane (a ramp vehicle not merged yet) passes the look for a lag on
+# to the one before it, at most this many times
+LAG_HOPS = 3
 
 
 @dataclass(frozen=True)
@@ -117,7 +121,7 @@ class Slot:
     t_assigned_s: float
     reference: Reference  # what it is commanded to do, or (not commanded) expected to
     commanded: bool
-    before: str | None = None  # the vehicle scheduled just before it, on either road
+    before: str | None = None  # the vehicle with the latest time when it was scheduled
     slack_s: float = 0.0  # how much later than one separation after ``before`` its time is
     shift_s: float = 0.0  # its reference's delay now: the lag ahead beyond its slack
     t_revised_s: float = math.nan  # its assigned time plus the shift when it reached MP
@@ -169,7 +173,6 @@ class FifoController:
         entry = site.section_at(self.zone_x)
         self.entry_lane = entry.lane_id(entry.outer_lane)
         self.slots: dict[str, Slot] = {}  # every vehicle that entered the zone, by id
-        self.last_scheduled: str | None = None
         self.gone: set[str] = set()  # vehicles scheduled that have left the network
         self.controlled: dict[str, Slot] = {}  # those still commanded or watched
         self.out_of_bounds = 0  # assigned later than a bounded trajectory can wait
@@ -233,20 +236,23 @@ class FifoController:
     def _outer_lane_lag(
         self, slot: Slot, t: float, states: dict[str, VehicleState]
     ) -> float | None:
-        """How far (s) the vehicle trails its reference, its own shift included; None while it
-        is not on the outer lane (a ramp vehicle not merged yet, or gone or teleporting)."""
+        """How far (s) the vehicle trails its reference, its own shift included: 0 once it is
+        past the look or gone; None while it is not on the outer lane (on the ramp or the
+        acceleration lane, on the inner lane) or teleporting."""
         if slot.veh in self.gone:
-            return None
+            return 0.0
         st = states.get(slot.veh) or self.sim.state(slot.veh)
         if st is None:
-            if not self.sim.present(slot.veh):
-                self.gone.add(slot.veh)
+            if self.sim.present(slot.veh):
+                return None
+            self.gone.add(slot.veh)
+            return 0.0
+        section = self.site.section_by_edge.get(st.edge)
+        if section is None or st.lane != section.outer_lane:
             return None
-        if slot.road == RAMP and not self._merged(st):
-            return None
-        x = self.site.mainline_x(st.edge, st.pos_m)
-        if x is None or x > self.merge_end_x + MERGE_LOOK_M:
-            return 0.0 if x is not None else None
+        x = section.x0 + st.pos_m
+        if x > self.merge_end_x + LAG_LOOK_M:
+            return 0.0
         return lag_s(slot.reference, t, x)
 
     def _admit(self, t: float) -> None:
@@ -265,17 +271,16 @@ class FifoController:
     def _schedule(self, t: float, veh: str, st: VehicleState, x: float) -> None:
         road = RAMP if st.edge == self.site.ramp_edge else MAIN
         human = self.sim.vehicle_type(veh) == HUMAN_TYPE_ID
-        a = self.schedule.assign(road, human, t, x, st.speed_mps)
+        latest = self.schedule.latest  # the vehicle this one's time is spaced from
+        a = self.schedule.assign(road, human, t, x, st.speed_mps, veh)
         self.left_alone += not human and not a.commanded
         self.out_of_bounds += not a.within_bounds
         self.rear_end_unkept += not a.rear_end_kept
         slot = Slot(veh, road, human, t, x, st.speed_mps, a.v_merge_mps, a.t_free_s,
-                    a.t_assigned_s, a.reference, a.commanded, self.last_scheduled)  # fmt: skip
-        if slot.before is not None:
-            before = self.slots[slot.before]
-            separation = self.schedule.separation_s(before.road, road)
-            slot.slack_s = max(0.0, a.t_assigned_s - before.t_assigned_s - separation)
-        self.last_scheduled = veh
+                    a.t_assigned_s, a.reference, a.commanded, latest and latest[2])  # fmt: skip
+        if latest is not None:
+            separation = self.schedule.separation_s(latest[0], road)
+            slot.slack_s = max(0.0, a.t_assigned_s - latest[1] - separation)
         self.slots[veh] = self.controlled[veh] = slot
         self.sim.watch(veh)
         if a.commanded:
@@ -323,7 +328,7 @@ class FifoController:
         return min(gaps)
 
     def _merged(self, st: VehicleState) -> bool:
-        """In the outer lane of the merging area (or past it)."""
+        """In the outer lane of the merging area: a ramp vehicle has merged."""
         s = self.site.section_by_edge.get(st.edge)
         return s is not None and s.is_merge_area and st.lane == s.outer_lane
 

@@ -203,14 +203,18 @@ class Shifted:
     """A reference delayed by ``shift_s``: the same trajectory, ``shift_s`` later, so that it
     reaches MP at the assigned time plus the shift (the revised time)."""
 
-    ref: Reference
+    ref: Cubic
     shift_s: float
 
     def x(self, t_s: float) -> float:
-        return self.ref.x(t_s - self.shift_s)
+        t = t_s - self.shift_s
+        if t < self.ref.t0_s:  # before its start: the entry speed, held
+            return self.ref.x0_m + self.ref.v0_mps * (t - self.ref.t0_s)
+        return self.ref.x(t)
 
     def v(self, t_s: float) -> float:
-        return self.ref.v(t_s - self.shift_s)
+        t = t_s - self.shift_s
+        return self.ref.v0_mps if t < self.ref.t0_s else self.ref.v(t)
 
 
 @dataclass(frozen=True)
@@ -253,15 +257,19 @@ class Schedule:
         self.mp_x, self.v_merge, self.bounds = mp_x, v_merge_mps, bounds
         self.h_same, self.h_cross = h_same_s, h_cross_s
         self.standstill_m, self.time_gap_s = standstill_m, time_gap_s
-        self.latest: tuple[str, float] | None = None  # (road, time) of the latest time given
+        # (road, time, name) of the vehicle with the latest time given: the next CAV's is
+        # one separation after it
+        self.latest: tuple[str, float, str | None] | None = None
         self.last_on: dict[str, Assignment] = {}  # each road's last vehicle
 
-    def assign(self, road: str, human: bool, t: float, x: float, v0: float) -> Assignment:
+    def assign(
+        self, road: str, human: bool, t: float, x: float, v0: float, name: str | None = None
+    ) -> Assignment:
         ahead = self.last_on.get(road)
         a = self._human(road, t, x, v0, ahead) if human else self._cav(road, t, x, v0, ahead)
         self.last_on[road] = a
         if self.latest is None or a.t_assigned_s > self.latest[1]:
-            self.latest = (road, a.t_assigned_s)
+            self.latest = (road, a.t_assigned_s, name)
         return a
 
     def separation_s(self, road_before: str, road: str) -> float:

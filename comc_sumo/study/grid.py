@@ -38,31 +38,22 @@ def grid_cells(
     q_rs: Sequence[float],
     duration_s: float,
     driver: DriverModel = DEFAULT_DRIVER,
+    plan_comc: bool = True,
 ) -> tuple[list[Scenario], dict[str, str]]:
-    """Every cell, and for those without a CoMC plan the site can run, why (by cell name):
-    their base and non-CoMC cases still run, so that the grid reaches the base's breakdown."""
+    """Every cell, and (``plan_comc``) for those without a CoMC plan the site can run, why,
+    by cell name: their base and non-CoMC cases still run, so that the grid reaches the
+    base's breakdown."""
     cells, no_plan = [], {}
     for q_m in q_ms:
         for q_r in q_rs:
             s = cell_scenario(q_m, q_r, duration_s, driver)
-            try:
-                comc_plan(s)
-            except ComcError as exc:
-                no_plan[s.name] = str(exc)
+            if plan_comc:
+                try:
+                    comc_plan(s)
+                except ComcError as exc:
+                    no_plan[s.name] = str(exc)
             cells.append(s)
     return cells, no_plan
-
-
-def feasible_cells(
-    q_ms: Sequence[float],
-    q_rs: Sequence[float],
-    duration_s: float,
-    driver: DriverModel = DEFAULT_DRIVER,
-) -> tuple[list[Scenario], list[tuple[float, float, str]]]:
-    """The cells with a CoMC plan the site can run, and the others with the reason."""
-    cells, no_plan = grid_cells(q_ms, q_rs, duration_s, driver)
-    skipped = [(c.q_m_vph_per_lane, c.q_r_vph, no_plan[c.name]) for c in cells if c.name in no_plan]
-    return [c for c in cells if c.name not in no_plan], skipped
 
 
 def study_demands() -> dict[str, tuple[float, float]]:
