@@ -207,3 +207,21 @@ def test_the_verdict_gives_each_case_s_change_against_the_base_and_its_seeds():
     lines = verdict_markdown(table).splitlines()
     assert lines[0] == "| scenario | base [s] | comc-sized [s] | fifo [s] |"  # CoMC first
     assert lines[2] == "| 2C | 2.00 (2 seeds) | 1.00 (-50 %, 1 seed) | 3.00 (+50 %, 2 seeds) |"
+
+
+def test_fifo_shares_are_weighted_by_the_vehicles_that_arrived():
+    from comc_sumo.report.tables import safety_markdown, study_table
+
+    def fifo(seed, arrived, in_slot, revised, revision_max):
+        return _run("fifo", seed, 3.0) | {
+            "fifo_vehicles": arrived, "fifo_arrived": arrived, "fifo_in_slot_share": in_slot,
+            "fifo_in_entry_slot_share": in_slot, "fifo_revised_share": revised,
+            "fifo_revision_max_s": revision_max, "fifo_tightest_merge_s": 0.9 + seed / 100,
+        }  # fmt: skip
+
+    runs = [_run("base", 1, 2.0), fifo(1, 100, 1.0, 0.0, 0.3), fifo(2, 300, 0.5, 0.2, 0.7)]
+    row = study_table(pd.DataFrame(runs)).set_index("case").loc["fifo"]
+    assert row["fifo_in_slot_share"] == pytest.approx(0.625)  # (100 + 150) / 400
+    assert row["fifo_revised_share"] == pytest.approx(0.15)
+    assert row["fifo_revision_max_s"] == 0.7 and row["fifo_tightest_merge_s"] == 0.91
+    assert "FIFO: largest revision [s]" in safety_markdown(study_table(pd.DataFrame(runs)))

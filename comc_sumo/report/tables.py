@@ -173,11 +173,13 @@ def study_table(runs: pd.DataFrame) -> pd.DataFrame:
         table["expected_cycles_per_run"] = g["expected_cycles"].mean()
     if "fifo_vehicles" in runs:  # FIFO merging: within 0.5 s of their time, and the merges
         arrived = g["fifo_arrived"].sum()
-        for share in ("fifo_in_slot_share", "fifo_in_entry_slot_share"):
+        for share in ("fifo_in_slot_share", "fifo_in_entry_slot_share", "fifo_revised_share"):
             if share in runs:  # weighted by the vehicles that arrived
                 table[share] = (runs[share] * runs["fifo_arrived"]).groupby(
                     [runs["scenario"], runs["case"]]
                 ).sum() / arrived.where(arrived > 0)
+        if "fifo_revision_max_s" in runs:
+            table["fifo_revision_max_s"] = g["fifo_revision_max_s"].max()
         if "fifo_tightest_merge_s" in runs:
             table["fifo_tightest_merge_s"] = g["fifo_tightest_merge_s"].min()
     table.insert(0, "invalid_runs", g.size() - gv.size().reindex(g.size().index).fillna(0))
@@ -269,6 +271,8 @@ def safety_markdown(table: pd.DataFrame) -> str:
         ("expected_cycles_per_run", "lambda T / n", "{:.1f}"),
         ("fifo_in_slot_share", "FIFO: within 0.5 s of their time", "{:.2%}"),
         ("fifo_in_entry_slot_share", "FIFO: ... of the time given at entry", "{:.2%}"),
+        ("fifo_revised_share", "FIFO: revised by more than 0.5 s", "{:.2%}"),
+        ("fifo_revision_max_s", "FIFO: largest revision [s]", "{:.2f}"),
         ("fifo_tightest_merge_s", "FIFO: tightest merge [s]", "{:.2f}"),
     ]
     cols = [c for c in cols if c[0] in table]
