@@ -101,6 +101,19 @@ def build_parser() -> OneLineParser:
     return p
 
 
+def _cases(names: str, strategies) -> list[Case]:
+    """The base, then each case named (CoMC once per strategy)."""
+    cases = [BASE]
+    for kind in dict.fromkeys(map(case_kind_named, filter(None, names.split(",")))):
+        if kind is CaseKind.COMC:
+            cases += [Case(kind, strategy=s) for s in strategies]
+        elif kind is not CaseKind.BASE:
+            cases.append(Case(kind))
+    if len(cases) == 1:
+        raise UsageError(f"--cases {names!r}: give a case beside the base, e.g. comc,fifo")
+    return cases
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     strategies = strategies_named(args.controller)
@@ -109,14 +122,7 @@ def _main(argv: Sequence[str] | None) -> int:
     q_ms, q_rs = flow_values(args.q_m, "--q-m"), flow_values(args.q_r, "--q-r")
     check_durations(args)
     driver = DRIVERS[args.driver]
-    cases = [BASE]
-    for kind in dict.fromkeys(map(case_kind_named, filter(None, args.cases.split(",")))):
-        if kind is CaseKind.COMC:
-            cases += [Case(kind, strategy=s) for s in strategies]
-        elif kind is not CaseKind.BASE:
-            cases.append(Case(kind))
-    if len(cases) == 1:
-        raise UsageError(f"--cases {args.cases!r}: give a case beside the base, e.g. comc,fifo")
+    cases = _cases(args.cases, strategies)
     wants_comc = any(c.kind is CaseKind.COMC for c in cases)
     cells, no_plan = grid_cells(q_ms, q_rs, args.duration, driver, plan_comc=wants_comc)
     only_comc = all(c.kind in (CaseKind.BASE, CaseKind.COMC) for c in cases)
