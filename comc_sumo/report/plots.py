@@ -348,8 +348,10 @@ def plot_demand_grid(
             for j, q_m in enumerate(q_ms):
                 if (q_r, q_m) in cell.index:
                     z[i, j] = cell.loc[(q_r, q_m), column]
+                    # white on the colour map's dark half
+                    dark = delay(z[i, j]) < 0.5 if is_base else abs(z[i, j]) > 60.0
                     ax.text(j, i - 0.15, fmt.format(z[i, j]), ha="center", va="center",
-                            fontsize=7)  # fmt: skip
+                            fontsize=7, color="white" if dark else "black")  # fmt: skip
         im = ax.imshow(
             np.clip(z, 0.1, None) if is_base else z,
             origin="lower",
