@@ -14,12 +14,13 @@ ban CoMC uses, here for the whole run), and controlled outer-lane vehicles keep 
 A human driver is never commanded: its time is predicted from its speed when it enters and
 kept, and the next vehicle is scheduled after it.
 
-The schedule is revised while a vehicle drives to it: when the vehicle scheduled before it on
-the outer lane (a mainline vehicle, or a ramp vehicle once merged) trails its own reference,
-because the lane ahead cannot hold the merging speed, the vehicle's reference is delayed by
-that lag (:class:`~comc_sumo.model.fifo.Shifted`), so that the separations the schedule gave
-hold between the vehicles themselves. Its revised time is the one it is measured against; the
-time given at entry is kept beside it (docs/fifo.md: "Revising the schedule").
+The schedule is revised while a vehicle drives to it: when the vehicle its time was spaced
+from trails its own reference on the outer lane (a mainline vehicle, or a ramp vehicle once
+merged), because the lane ahead cannot hold the merging speed, the vehicle's reference is
+delayed by that lag less the slack its time left (:class:`~comc_sumo.model.fifo.Shifted`), so
+that the separations the schedule gave hold between the vehicles themselves. Its revised time
+is the one it is measured against; the time given at entry is kept beside it (docs/fifo.md:
+"Revising the schedule").
 """
 
 from __future__ import annotations
