@@ -122,6 +122,17 @@ def test_after_a_human_driver_the_next_vehicle_is_scheduled_after_the_latest_tim
     assert nxt.t_assigned_s >= late.t_assigned_s + H + 0.5 - 1e-9  # FIFO is kept
 
 
+def test_each_time_names_the_vehicle_it_is_spaced_from_and_the_slack_left():
+    s = Schedule(**SCHEDULE)
+    first = s.assign("main", False, 0.0, 0.0, 20.0, "late")  # slow: due late
+    assert first.spaced_from is None and first.slack_s == 0.0
+    human = s.assign("ramp", True, 1.0, 0.0, 100 / 3, "h")  # earlier: not the latest
+    nxt = s.assign("ramp", False, 2.0, 0.0, 100 / 3, "c")
+    assert human.spaced_from == "late" and nxt.spaced_from == "late"  # not the human
+    assert nxt.slack_s == pytest.approx(nxt.t_assigned_s - first.t_assigned_s - (H + 0.5))
+    assert human.slack_s == 0.0  # earlier than one separation after it: no room, not less
+
+
 def test_a_human_driver_keeps_its_predicted_time_and_the_next_one_follows_it():
     s = Schedule(**SCHEDULE)
     s.assign("main", False, 0.0, 0.0, 100 / 3)

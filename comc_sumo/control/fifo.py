@@ -272,16 +272,12 @@ class FifoController:
     def _schedule(self, t: float, veh: str, st: VehicleState, x: float) -> None:
         road = RAMP if st.edge == self.site.ramp_edge else MAIN
         human = self.sim.vehicle_type(veh) == HUMAN_TYPE_ID
-        latest = self.schedule.latest  # the vehicle this one's time is spaced from
         a = self.schedule.assign(road, human, t, x, st.speed_mps, veh)
         self.left_alone += not human and not a.commanded
         self.out_of_bounds += not a.within_bounds
         self.rear_end_unkept += not a.rear_end_kept
         slot = Slot(veh, road, human, t, x, st.speed_mps, a.v_merge_mps, a.t_free_s,
-                    a.t_assigned_s, a.reference, a.commanded, latest and latest[2])  # fmt: skip
-        if latest is not None:
-            separation = self.schedule.separation_s(latest[0], road)
-            slot.slack_s = max(0.0, a.t_assigned_s - latest[1] - separation)
+                    a.t_assigned_s, a.reference, a.commanded, a.spaced_from, a.slack_s)  # fmt: skip
         self.slots[veh] = self.controlled[veh] = slot
         self.sim.watch(veh)
         if a.commanded:
@@ -387,7 +383,7 @@ class FifoController:
             "fifo_in_slot_share": _share_within(errors),
             "fifo_slot_error_max_s": max(errors, default=math.nan),
             "fifo_in_entry_slot_share": _share_within(entry_errors),
-            "fifo_revised_share": _share_within(revisions, above=True),
+            "fifo_revised_share": 1.0 - _share_within(revisions),  # by more than 0.5 s
             "fifo_revision_max_s": max(revisions, default=math.nan),
             "fifo_out_of_bounds": self.out_of_bounds,
             "fifo_unmerged": self.unmerged,
@@ -401,9 +397,8 @@ class FifoController:
         }
 
 
-def _share_within(values: list[float], above: bool = False) -> float:
-    """The share of values within SLOT_TOLERANCE_S (``above``: beyond it); NaN for none."""
+def _share_within(values: list[float]) -> float:
+    """The share of values within SLOT_TOLERANCE_S; NaN for none."""
     if not values:
         return math.nan
-    within = sum(v <= SLOT_TOLERANCE_S for v in values)
-    return (len(values) - within if above else within) / len(values)
+    return sum(v <= SLOT_TOLERANCE_S for v in values) / len(values)

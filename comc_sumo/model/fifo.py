@@ -25,6 +25,7 @@ within them, and ``t_free`` is the earliest arrival whose trajectory does.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -228,6 +229,8 @@ class Assignment:
     commanded: bool  # False: a human driver, or a CAV no bounded trajectory brings to MP
     within_bounds: bool = True
     rear_end_kept: bool = True  # False: no time up to MAX_WAIT_S kept the distance
+    spaced_from: str | None = None  # the vehicle with the latest time when it was scheduled
+    slack_s: float = 0.0  # how much later than one separation after that vehicle its time is
 
 
 MAX_WAIT_S = 60.0  # a time is pushed back for rear-end safety at most this long after entry
@@ -267,6 +270,10 @@ class Schedule:
     ) -> Assignment:
         ahead = self.last_on.get(road)
         a = self._human(road, t, x, v0, ahead) if human else self._cav(road, t, x, v0, ahead)
+        if self.latest is not None:
+            road_before, t_before, before = self.latest
+            slack = a.t_assigned_s - t_before - self.separation_s(road_before, road)
+            a = dataclasses.replace(a, spaced_from=before, slack_s=max(0.0, slack))
         self.last_on[road] = a
         if self.latest is None or a.t_assigned_s > self.latest[1]:
             self.latest = (road, a.t_assigned_s, name)
